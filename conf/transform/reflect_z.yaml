@@ -1,0 +1,1 @@
+spec: reflect_z

@@ -1,0 +1,1 @@
+spec: translate_x

@@ -1,0 +1,83 @@
+"""The Hydra callback that brackets a multirun: set up before the jobs, report after them.
+
+Before any job starts it validates every cell of the grid (a bad transform or schema fails
+here, before any work), creates the MLflow experiment once (parallel jobs racing to create
+it, or to migrate the sqlite schema, is a known MLflow failure), and opens the sweep's parent
+run. After the last job it closes the parent, collates the report, and fails the command if
+any cell failed, so a scheduled job notices.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from symsweep.errors import SymsweepError
+from symsweep.seeding import content_hash
+from symsweep.sweep import job_overrides
+from symsweep.tracking import Tracker, tracking_uri
+
+log = logging.getLogger(__name__)
+
+SWEEP_FILE = ".symsweep_sweep.json"
+
+
+def sweep_info(sweep_dir: str | Path) -> dict[str, str]:
+    """The experiment and parent run ids the callback recorded for the jobs of this sweep."""
+    path = Path(sweep_dir) / SWEEP_FILE
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+class SweepCallback(Callback):
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        from hydra import compose
+
+        from symsweep.cell import validate
+
+        params = OmegaConf.to_container(config.hydra.sweeper.get("params") or {}, resolve=True)
+        jobs = job_overrides(params, list(config.hydra.overrides.task))
+        transforms = set()
+        for overrides in jobs:
+            cfg = compose("config", overrides=overrides)
+            try:
+                validate(cfg)
+            except SymsweepError as e:
+                raise SymsweepError(f"cell [{' '.join(overrides)}]: {e}") from None
+            transforms.add(cfg.transform.spec)
+        if "identity" not in transforms:
+            raise SymsweepError(
+                "this sweep has no identity control; add identity to the transform sweep "
+                "(the control is what shows the discriminator cannot win on chance alone)"
+            )
+        tracker = Tracker(tracking_uri(config.mlflow.tracking_uri))
+        experiment_id = tracker.ensure_experiment(config.experiment_name, Path(config.mlflow.artifact_root))
+        sweep_key = content_hash({"experiment": config.experiment_name, "params": params,
+                                  "overrides": sorted(config.hydra.overrides.task)})
+        parent = tracker.open_parent(
+            experiment_id, sweep_key, f"sweep {config.experiment_name}",
+            {"overrides": " ".join(config.hydra.overrides.task), "n_cells": len(jobs), **{f"sweep.{k}": v for k, v in params.items()}},
+        )
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        info = {"experiment_id": experiment_id, "parent_run_id": parent, "tracking_uri": tracker.uri}
+        (sweep_dir / SWEEP_FILE).write_text(json.dumps(info))
+        log.info("sweep %s: %d cells, MLflow experiment %r, parent run %s", config.experiment_name, len(jobs), config.experiment_name, parent)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from symsweep.stages.report import failed_cells, write_report
+
+        info = sweep_info(config.hydra.sweep.dir)
+        if not info:
+            return
+        tracker = Tracker(info["tracking_uri"])
+        failed = failed_cells(tracker, info["parent_run_id"])
+        tracker.close_parent(info["parent_run_id"], failed=bool(failed))
+        if config.report.on_multirun_end:
+            write_report(tracker, config.experiment_name, Path(config.paths.outputs), info["parent_run_id"])
+        if failed:
+            raise SymsweepError(f"{len(failed)} cell(s) failed: " + "; ".join(failed) + ". See their runs in MLflow.")

@@ -1,0 +1,45 @@
+"""What a simulator provides so that one rollout loop serves them all.
+
+A :class:`BatchedSim` steps many independent copies at once with numpy, which is what makes
+paper-scale rollouts cheap. The gymnasium wrapper in :mod:`symsweep.envs.gym_wrapper` runs the
+very same code with a batch of one, so ``check_env`` and the equivariance tests exercise the
+physics that produces the data.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+
+
+class BatchedSim(ABC):
+    """A vectorised simulator. State is whatever the subclass likes; columns are named floats."""
+
+    #: names of the state columns, in observation order
+    state_columns: tuple[str, ...]
+    #: names of the action columns, in action order
+    action_columns: tuple[str, ...]
+    #: seconds per step, for the ``t`` column
+    dt: float
+    #: steps per episode
+    horizon: int
+    action_low: np.ndarray
+    action_high: np.ndarray
+
+    @abstractmethod
+    def reset(self, n: int, rng: np.random.Generator) -> Any:
+        """Draw ``n`` initial states."""
+
+    @abstractmethod
+    def step(self, state: Any, action: np.ndarray) -> Any:
+        """Advance every copy by one step; ``action`` is (n, n_actions)."""
+
+    @abstractmethod
+    def observe(self, state: Any) -> np.ndarray:
+        """The (n, n_state) observation, columns in :attr:`state_columns` order."""
+
+    def done(self, state: Any) -> np.ndarray:
+        """Per-copy termination flags; by default episodes run to the horizon."""
+        return np.zeros(self.observe(state).shape[0], dtype=bool)

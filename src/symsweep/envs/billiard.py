@@ -1,0 +1,83 @@
+"""Billiard: point masses in a square box with elastic walls, the exact-symmetry oracle.
+
+The box is centred at the origin with walls perpendicular to x and y, so without gravity the
+physics is exactly D4-symmetric: C2, C4 and the axis reflections map the box onto itself, and
+nothing else does. Gravity along -y leaves only the x reflection. Because the update is
+semi-implicit Euler with wall reflection by negation, D4 elements commute with a step
+bit-for-bit, which makes billiard the test oracle for the whole pipeline.
+
+Balls do not collide with each other: each is an independent particle, which keeps the
+symmetry structure exactly that of the box.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from symsweep.envs.base import BatchedSim
+
+
+@dataclass
+class BilliardState:
+    pos: np.ndarray  # (n, balls, 2)
+    vel: np.ndarray  # (n, balls, 2)
+
+
+class BilliardSim(BatchedSim):
+    def __init__(
+        self,
+        n_balls: int = 1,
+        half_width: float = 1.0,
+        dt: float = 0.05,
+        horizon: int = 64,
+        init_radius: float = 0.5,
+        speed_std: float = 0.7,
+        gravity: float = 0.0,
+        mass: float = 1.0,
+        max_force: float = 5.0,
+    ) -> None:
+        if init_radius > half_width:
+            raise ValueError("init_radius must fit inside the box")
+        self.n_balls, self.L, self.dt, self.horizon = n_balls, half_width, dt, horizon
+        self.init_radius, self.speed_std, self.gravity, self.mass = init_radius, speed_std, gravity, mass
+        self.state_columns = tuple(
+            c for i in range(n_balls) for c in (f"x{i}", f"y{i}", f"vx{i}", f"vy{i}")
+        )
+        self.action_columns = tuple(c for i in range(n_balls) for c in (f"fx{i}", f"fy{i}"))
+        self.action_high = np.full(2 * n_balls, max_force, dtype=np.float32)
+        self.action_low = -self.action_high
+
+    def reset(self, n: int, rng: np.random.Generator) -> BilliardState:
+        # Uniform in a disc (sqrt for area-uniform radius) and isotropic Gaussian velocity:
+        # both distributions are invariant under every rotation and reflection.
+        r = self.init_radius * np.sqrt(rng.uniform(size=(n, self.n_balls)))
+        phi = rng.uniform(-np.pi, np.pi, size=(n, self.n_balls))
+        pos = np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
+        vel = rng.normal(scale=self.speed_std, size=(n, self.n_balls, 2))
+        return BilliardState(pos=pos, vel=vel)
+
+    def step(self, state: BilliardState, action: np.ndarray) -> BilliardState:
+        force = np.clip(action, self.action_low, self.action_high).reshape(-1, self.n_balls, 2)
+        acc = force / self.mass
+        if self.gravity:
+            acc = acc + np.array([0.0, -self.gravity])
+        vel = state.vel + acc * self.dt
+        pos = state.pos + vel * self.dt
+        pos, vel = reflect_into_box(pos, vel, self.L)
+        return BilliardState(pos=pos, vel=vel)
+
+    def observe(self, state: BilliardState) -> np.ndarray:
+        return np.concatenate([state.pos, state.vel], axis=-1).reshape(state.pos.shape[0], -1)
+
+
+def reflect_into_box(pos: np.ndarray, vel: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """Fold positions back into [-L, L] with elastic bounces, however far they overshot."""
+    pos, vel = pos.copy(), vel.copy()
+    while True:
+        hi, lo = pos > L, pos < -L
+        if not (hi.any() or lo.any()):
+            return pos, vel
+        pos = np.where(hi, 2 * L - pos, np.where(lo, -2 * L - pos, pos))
+        vel = np.where(hi | lo, -vel, vel)

@@ -1,0 +1,42 @@
+"""What the discriminator sees: the schema's fed fields, with raw angles as (cos, sin).
+
+A raw angle jumps by 2*pi where it wraps, which a network would read as a huge, meaningless
+change; its (cos, sin) pair is continuous and carries the same information. Everything else
+is fed as stored. Columns the schema does not list never get here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from symsweep.schema import ANGLE_KINDS, Schema
+from symsweep.trajectories import Trajectories
+
+
+def feature_names(schema: Schema) -> list[str]:
+    names = []
+    for f in schema.fed_fields:
+        if f.kind in ANGLE_KINDS and f.encoding == "scalar":
+            names += [f"cos({f.columns[0]})", f"sin({f.columns[0]})"]
+        else:
+            names += list(f.columns)
+    return names
+
+
+def feature_columns(trajs: Trajectories, schema: Schema) -> dict[str, np.ndarray]:
+    cols = {}
+    for f in schema.fed_fields:
+        if f.kind in ANGLE_KINDS and f.encoding == "scalar":
+            theta = trajs.columns[f.columns[0]]
+            cols[f"cos({f.columns[0]})"] = np.cos(theta)
+            cols[f"sin({f.columns[0]})"] = np.sin(theta)
+        else:
+            for c in f.columns:
+                cols[c] = trajs.columns[c]
+    return cols
+
+
+def padded_features(trajs: Trajectories, schema: Schema) -> tuple[np.ndarray, np.ndarray]:
+    """(n_traj, T_max, n_features) float32 and the per-trajectory lengths."""
+    feats = Trajectories(traj_id=trajs.traj_id, t=trajs.t, columns=feature_columns(trajs, schema))
+    return feats.padded(feature_names(schema))

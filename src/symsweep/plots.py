@@ -1,0 +1,52 @@
+"""Figures: a learning curve per cell, a heatmap per table. Headless (Agg) always."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from symsweep.discriminator import History  # noqa: E402
+
+
+def learning_curve(hist: History, title: str, path: Path) -> Path:
+    fig, ax = plt.subplots(1, 2, figsize=(8, 3))
+    epochs = np.arange(len(hist.train_loss))
+    ax[0].plot(epochs, hist.train_loss, label="train")
+    ax[0].plot(epochs, hist.val_loss, label="validation")
+    ax[0].set(xlabel="epoch", ylabel="BCE loss")
+    ax[0].legend()
+    ax[1].plot(epochs, hist.val_accuracy, color="C2")
+    ax[1].axhline(0.5, color="grey", ls="--", lw=0.8)
+    ax[1].set(xlabel="epoch", ylabel="validation accuracy", ylim=(0.4, 1.0))
+    if hist.best_epoch >= 0:
+        for a in ax:
+            a.axvline(hist.best_epoch, color="grey", ls=":", lw=0.8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80, format="png")
+    plt.close(fig)
+    return path
+
+
+def heatmap(tables: dict[str, tuple[list[str], list[str], np.ndarray, list[list[str]]]], path: Path) -> Path:
+    """One panel per environment: rows transforms, columns policies, colour = accuracy."""
+    n = max(1, len(tables))
+    fig, axes = plt.subplots(1, n, figsize=(3.2 + 2.2 * n, 0.5 + 0.45 * max(len(r) for r, *_ in tables.values())), squeeze=False)
+    for ax, (env, (rows, cols, acc, labels)) in zip(axes[0], tables.items(), strict=False):
+        im = ax.imshow(acc, vmin=0.5, vmax=1.0, cmap="viridis", aspect="auto")
+        ax.set_xticks(range(len(cols)), cols, rotation=30, ha="right")
+        ax.set_yticks(range(len(rows)), rows)
+        for i in range(len(rows)):
+            for j in range(len(cols)):
+                ax.text(j, i, labels[i][j], ha="center", va="center", fontsize=8,
+                        color="white" if not np.isfinite(acc[i, j]) or acc[i, j] < 0.75 else "black")
+        ax.set_title(env)
+    fig.colorbar(im, ax=axes[0].tolist(), label="test accuracy")
+    fig.savefig(path, dpi=100, bbox_inches="tight", format="png")
+    plt.close(fig)
+    return path

@@ -1,0 +1,22 @@
+"""The policy interface the rollout loop needs: batched, and driven by an explicit rng."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from symsweep.envs.base import BatchedSim
+
+
+class Policy(ABC):
+    def __init__(self, sim: BatchedSim) -> None:
+        self.sim = sim
+
+    @abstractmethod
+    def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Actions (n, n_actions) for observations (n, n_obs)."""
+
+    def fingerprint(self) -> str:
+        """Extra content that identifies the policy beyond its config (a weights file's hash)."""
+        return ""

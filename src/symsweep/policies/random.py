@@ -1,0 +1,23 @@
+"""The random policy: isotropic Gaussian actions, which reveal the symmetries of the physics.
+
+Isotropy matters: a Gaussian with the same scale on every component is invariant under every
+rotation and reflection, so the random policy adds no asymmetry of its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from symsweep.envs.base import BatchedSim
+from symsweep.policies.base import Policy
+
+
+class GaussianPolicy(Policy):
+    def __init__(self, sim: BatchedSim, std: float = 1.0) -> None:
+        super().__init__(sim)
+        self.std = float(std)
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        n = obs.shape[0]
+        a = rng.normal(scale=self.std, size=(n, len(self.sim.action_columns)))
+        return np.clip(a, self.sim.action_low, self.sim.action_high)

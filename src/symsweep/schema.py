@@ -1,0 +1,349 @@
+"""Field schemas: which columns are geometric objects, and how a group element acts on each.
+
+A schema is the one place where symsweep learns what a column *means*. Every system, the
+built-in simulators, any gymnasium environment and any external Parquet file, is described by
+the same two things:
+
+* a :class:`Frame`: ``2d`` or ``3d``, with named axes and optional domain bounds (the bounds
+  are what translations wrap into);
+* a mapping of :class:`Field` objects: a kind (``point``, ``vector``, ...) and its columns.
+
+A group element of the frame is an orthogonal matrix ``R`` and an offset ``b`` per trajectory
+(``x -> R x + b``). Each kind says how it transforms under that element, so a transform never
+needs to know which system it is acting on. Columns that no field lists are carried through
+the rollout file but never reach the discriminator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from symsweep.errors import SchemaError
+
+KINDS = ("point", "vector", "axial", "angle", "relative_angle", "angular_rate", "scalar")
+
+#: Kinds whose value is an angle (wrapped, optionally stored as a (cos, sin) pair).
+ANGLE_KINDS = ("angle", "relative_angle")
+
+#: For an angle about each axis of a 3d frame, the in-plane basis (e1, e2) in which the angle
+#: is measured counter-clockwise, chosen so that (e1, e2, axis) is right-handed.
+_PLANE_3D = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
+
+
+def wrap_angle(theta: np.ndarray) -> np.ndarray:
+    """Wrap angles into [-pi, pi), so equal headings always compare equal."""
+    return (np.asarray(theta) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The coordinate frame that transforms act in.
+
+    ``normal`` names the implicit out-of-plane axis of a 2d frame (so ``rotate_z`` reads
+    naturally); ``rotation_axis`` is the axis that a bare ``c4`` or ``rotate`` turns about in
+    a 3d frame.
+    """
+
+    dim: int
+    axes: tuple[str, ...]
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    anchor: str | None = None
+    normal: str = "z"
+    rotation_axis: str = "z"
+
+    def axis_index(self, name: str) -> int:
+        try:
+            return self.axes.index(name)
+        except ValueError:
+            raise SchemaError(
+                f"axis {name!r} is not in the frame's axes {list(self.axes)}"
+            ) from None
+
+
+@dataclass(frozen=True)
+class Field:
+    """One geometric quantity spread over one or more columns.
+
+    ``about`` is the rotation axis an angle is measured about (3d frames only; 2d angles are
+    always in the plane). ``encoding`` is ``scalar`` for a raw angle in radians or ``cossin``
+    for a (cos, sin) pair. ``feed`` says whether the discriminator sees the field: action
+    fields are often transformed (for equivariance tests) but not fed.
+    """
+
+    name: str
+    kind: str
+    columns: tuple[str, ...]
+    about: str | None = None
+    encoding: str = "scalar"
+    feed: bool = True
+
+
+@dataclass(frozen=True)
+class Schema:
+    frame: Frame
+    fields: tuple[Field, ...]
+
+    @property
+    def columns(self) -> list[str]:
+        """Every column any field names, in schema order."""
+        return [c for f in self.fields for c in f.columns]
+
+    @property
+    def fed_fields(self) -> tuple[Field, ...]:
+        return tuple(f for f in self.fields if f.feed)
+
+    @property
+    def fed_columns(self) -> list[str]:
+        return [c for f in self.fed_fields for c in f.columns]
+
+    def field(self, name: str) -> Field:
+        for f in self.fields:
+            if f.name == name:
+                return f
+        raise SchemaError(f"schema has no field {name!r}; fields are {[f.name for f in self.fields]}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plain form stored in Parquet metadata, so a file describes itself."""
+        frame = {
+            "dim": self.frame.dim,
+            "axes": list(self.frame.axes),
+            "bounds": {k: list(v) for k, v in self.frame.bounds.items()},
+            "anchor": self.frame.anchor,
+            "normal": self.frame.normal,
+            "rotation_axis": self.frame.rotation_axis,
+        }
+        fields = {}
+        for f in self.fields:
+            d: dict[str, Any] = {"kind": f.kind, "columns": list(f.columns)}
+            if f.about is not None:
+                d["about"] = f.about
+            if f.encoding != "scalar":
+                d["encoding"] = f.encoding
+            if not f.feed:
+                d["feed"] = False
+            fields[f.name] = d
+        return {"frame": frame, "fields": fields}
+
+    # ------------------------------------------------------------------ group action
+
+    def apply(
+        self,
+        columns: Mapping[str, np.ndarray],
+        R: np.ndarray,
+        b: np.ndarray,
+        row_traj: np.ndarray,
+        fields: tuple[Field, ...] | None = None,
+    ) -> dict[str, np.ndarray]:
+        """Act with per-trajectory elements ``(R[n], b[n])`` on flat per-row columns.
+
+        ``row_traj`` maps each row to its trajectory, so one vectorised pass transforms every
+        row with its own trajectory's element. Columns outside the schema (or outside
+        ``fields``, when given) pass through.
+        """
+        out = dict(columns)
+        Rr = R[row_traj]  # (rows, d, d)
+        br = b[row_traj]
+        det = np.linalg.det(R)[row_traj]
+        for f in self.fields if fields is None else fields:
+            out.update(self._apply_field(f, columns, Rr, br, det))
+        return out
+
+    def _apply_field(self, f: Field, cols: Mapping[str, np.ndarray], Rr, br, det) -> dict:
+        def stack(names):
+            return np.stack([np.asarray(cols[c], dtype=np.float64) for c in names], axis=-1)
+
+        def unstack(arr):
+            return {c: arr[..., i].astype(np.float32) for i, c in enumerate(f.columns)}
+
+        if f.kind == "scalar":
+            return {}
+        if f.kind in ("point", "vector", "axial"):
+            v = np.einsum("rij,rj->ri", Rr, stack(f.columns))
+            if f.kind == "point":
+                v = v + br
+            elif f.kind == "axial":
+                v = v * det[:, None]
+            return unstack(v)
+        if f.kind == "angle":
+            e1, e2 = self._plane(f)
+            c, s = self._cos_sin(f, cols)
+            # u = c e1 + s e2; u' = R u; read u' back in the same plane basis.
+            c2 = Rr[:, e1, e1] * c + Rr[:, e1, e2] * s
+            s2 = Rr[:, e2, e1] * c + Rr[:, e2, e2] * s
+            return self._store_angle(f, c2, s2)
+        # relative_angle, angular_rate: only the orientation of the plane matters.
+        sign = self._plane_orientation(f, Rr, det)
+        if f.kind == "angular_rate":
+            return {f.columns[0]: (sign * np.asarray(cols[f.columns[0]], np.float64)).astype(np.float32)}
+        c, s = self._cos_sin(f, cols)
+        return self._store_angle(f, c, sign * s)
+
+    def _plane(self, f: Field) -> tuple[int, int]:
+        if self.frame.dim == 2:
+            return 0, 1
+        return _PLANE_3D[self.frame.axis_index(f.about or self.frame.rotation_axis)]
+
+    def _normal_index(self, f: Field) -> int | None:
+        if self.frame.dim == 2:
+            return None
+        return self.frame.axis_index(f.about or self.frame.rotation_axis)
+
+    def _plane_orientation(self, f: Field, Rr: np.ndarray, det: np.ndarray) -> np.ndarray:
+        """+1 where the element keeps the sense of rotation in the field's plane, -1 where it flips it."""
+        k = self._normal_index(f)
+        if k is None:
+            return np.sign(det)
+        return np.sign(det) * np.sign(Rr[:, k, k])
+
+    @staticmethod
+    def _cos_sin(f: Field, cols) -> tuple[np.ndarray, np.ndarray]:
+        if f.encoding == "cossin":
+            return (np.asarray(cols[f.columns[0]], np.float64), np.asarray(cols[f.columns[1]], np.float64))
+        theta = np.asarray(cols[f.columns[0]], np.float64)
+        return np.cos(theta), np.sin(theta)
+
+    @staticmethod
+    def _store_angle(f: Field, c: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
+        if f.encoding == "cossin":
+            return {f.columns[0]: c.astype(np.float32), f.columns[1]: s.astype(np.float32)}
+        return {f.columns[0]: wrap_angle(np.arctan2(s, c)).astype(np.float32)}
+
+    def fits(self, R: np.ndarray, atol: float = 1e-9) -> str | None:
+        """Why elements ``R`` cannot act on this schema, or None if they can.
+
+        An angle measured about an axis is only meaningful if the element maps that axis to
+        itself (up to sign); turning a yaw about z by a rotation about x has no answer.
+        """
+        for f in self.fields:
+            if f.kind not in ("angle", "relative_angle", "angular_rate"):
+                continue
+            k = self._normal_index(f)
+            if k is None:
+                continue
+            col = np.abs(R[:, :, k])
+            off = np.delete(col, k, axis=1)
+            if np.any(off > atol):
+                axis = self.frame.axes[k]
+                return (
+                    f"field {f.name!r} is an {f.kind} about {axis}, and the transform moves the {axis} axis "
+                    f"out of itself, so the {f.kind} has no transformed value"
+                )
+        return None
+
+
+# ---------------------------------------------------------------------- parsing
+
+
+def _plain(obj: Any) -> Any:
+    """Accept OmegaConf containers as well as plain dicts without importing OmegaConf here."""
+    try:
+        from omegaconf import DictConfig, ListConfig, OmegaConf
+
+        if isinstance(obj, DictConfig | ListConfig):
+            return OmegaConf.to_container(obj, resolve=True)
+    except ImportError:  # pragma: no cover - omegaconf is a dependency
+        pass
+    return obj
+
+
+def parse_frame(spec: Mapping[str, Any]) -> Frame:
+    spec = _plain(spec)
+    if not isinstance(spec, Mapping):
+        raise SchemaError(f"schema.frame must be a mapping, got {spec!r}")
+    dim = spec.get("dim")
+    if isinstance(dim, str):
+        dim = {"2d": 2, "3d": 3}.get(dim.lower(), dim)
+    if dim not in (2, 3):
+        raise SchemaError(f"schema.frame.dim must be 2d or 3d, got {spec.get('dim')!r}")
+    default_axes = ("x", "y") if dim == 2 else ("x", "y", "z")
+    axes = tuple(spec.get("axes") or default_axes)
+    if len(axes) != dim or len(set(axes)) != dim:
+        raise SchemaError(f"schema.frame.axes must name {dim} distinct axes for a {dim}d frame, got {list(axes)}")
+    bounds = {}
+    for name, lohi in (spec.get("bounds") or {}).items():
+        if name not in axes:
+            raise SchemaError(f"schema.frame.bounds names axis {name!r}, which is not in axes {list(axes)}")
+        if not (isinstance(lohi, list | tuple) and len(lohi) == 2 and float(lohi[0]) < float(lohi[1])):
+            raise SchemaError(f"schema.frame.bounds.{name} must be [low, high] with low < high, got {lohi!r}")
+        bounds[name] = (float(lohi[0]), float(lohi[1]))
+    normal = spec.get("normal", "z")
+    rotation_axis = spec.get("rotation_axis", axes[-1] if dim == 3 else normal)
+    if dim == 3 and rotation_axis not in axes:
+        raise SchemaError(f"schema.frame.rotation_axis {rotation_axis!r} is not in axes {list(axes)}")
+    return Frame(
+        dim=dim,
+        axes=axes,
+        bounds=bounds,
+        anchor=spec.get("anchor"),
+        normal=normal,
+        rotation_axis=rotation_axis,
+    )
+
+
+def parse_schema(spec: Mapping[str, Any], where: str = "schema") -> Schema:
+    """Build a :class:`Schema` from config, with errors that name the offending field."""
+    spec = _plain(spec)
+    if not isinstance(spec, Mapping) or "frame" not in spec or "fields" not in spec:
+        raise SchemaError(f"{where} must have 'frame' and 'fields' entries")
+    frame = parse_frame(spec["frame"])
+    raw_fields = spec["fields"]
+    if not isinstance(raw_fields, Mapping) or not raw_fields:
+        raise SchemaError(f"{where}.fields must be a non-empty mapping of field name to {{kind, columns}}")
+    fields = []
+    seen: dict[str, str] = {}
+    for name, fs in raw_fields.items():
+        loc = f"{where}.fields.{name}"
+        if not isinstance(fs, Mapping):
+            raise SchemaError(f"{loc} must be a mapping with 'kind' and 'columns'")
+        kind = fs.get("kind")
+        if kind not in KINDS:
+            raise SchemaError(f"{loc}.kind is {kind!r}; known kinds are {', '.join(KINDS)}")
+        cols = fs.get("columns")
+        if isinstance(cols, str):
+            cols = [cols]
+        if not cols or not all(isinstance(c, str) for c in cols):
+            raise SchemaError(f"{loc}.columns must be a non-empty list of column names")
+        cols = tuple(cols)
+        encoding = fs.get("encoding", "cossin" if kind in ANGLE_KINDS and len(cols) == 2 else "scalar")
+        _check_arity(loc, kind, cols, encoding, frame)
+        about = fs.get("about")
+        if about is not None:
+            if frame.dim == 2:
+                raise SchemaError(f"{loc}.about is only meaningful in a 3d frame; 2d angles are in the plane")
+            frame.axis_index(about)
+        for c in cols:
+            if c in seen:
+                raise SchemaError(f"{loc} uses column {c!r}, which field {seen[c]!r} already uses")
+            seen[c] = name
+        fields.append(
+            Field(name=name, kind=kind, columns=cols, about=about, encoding=encoding, feed=bool(fs.get("feed", True)))
+        )
+    if frame.anchor is not None:
+        anchors = [f for f in fields if f.name == frame.anchor]
+        if not anchors or anchors[0].kind != "point":
+            raise SchemaError(f"{where}.frame.anchor {frame.anchor!r} must name a point field")
+    return Schema(frame=frame, fields=tuple(fields))
+
+
+def _check_arity(loc: str, kind: str, cols: tuple[str, ...], encoding: str, frame: Frame) -> None:
+    n = len(cols)
+    if kind in ("point", "vector"):
+        if n != frame.dim:
+            raise SchemaError(f"{loc} is a {kind} in a {frame.dim}d frame, so it needs {frame.dim} columns, got {n}")
+    elif kind == "axial":
+        if frame.dim != 3:
+            raise SchemaError(f"{loc} is axial, which needs a 3d frame; in 2d use angular_rate")
+        if n != 3:
+            raise SchemaError(f"{loc} is axial, so it needs 3 columns, got {n}")
+    elif kind in ANGLE_KINDS:
+        if encoding not in ("scalar", "cossin"):
+            raise SchemaError(f"{loc}.encoding must be scalar or cossin, got {encoding!r}")
+        want = 2 if encoding == "cossin" else 1
+        if n != want:
+            raise SchemaError(f"{loc} is an {kind} with {encoding} encoding, so it needs {want} column(s), got {n}")
+    elif kind == "angular_rate" and n != 1:
+        raise SchemaError(f"{loc} is an angular_rate, so it needs 1 column, got {n}")

@@ -1,0 +1,143 @@
+"""Stage 3: train the discriminator on a labelled dataset and turn its test score into a verdict.
+
+Two tests run on the same splits:
+
+* the **trajectory test**: the GRU on whole trajectories, which is the symmetry test;
+* the **initial-state control**: the same test on the first step alone. The method is only a
+  test of the dynamics when the transform leaves the initial distribution unchanged; if the
+  control can tell the starts apart, the verdict is ``confounded``.
+
+When the control fires and the environment declares the support of its initial states
+(``init_support``), the cell is re-run on a *matched* subset: only trajectories whose start
+lies in that support, balanced per split. For starts uniform in a disc and a wrapped
+translation, transformed starts are uniform over the box, so keeping those inside the disc
+leaves both classes uniform in the disc, and the test becomes one of the dynamics again.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from symsweep.discriminator import DiscriminatorConfig, History, Split, Standardiser, count_correct, train
+from symsweep.errors import SchemaError
+from symsweep.features import padded_features
+from symsweep.schema import Schema
+from symsweep.seeding import derive_seed, rng_for
+from symsweep.stages.transform import TEST, TRAIN, VAL, Labelled
+from symsweep.verdict import ASYMMETRIC, CONFOUNDED, TestResult, decide
+
+log = logging.getLogger(__name__)
+
+EpochCallback = Callable[[int, float, float, float], None]
+
+
+@dataclass
+class CellResult:
+    test: TestResult
+    history: History
+    init: TestResult | None
+    n_train: int
+    n_val: int
+
+    @property
+    def verdict(self) -> str:
+        if self.init is not None and self.init.verdict == ASYMMETRIC:
+            return CONFOUNDED
+        return self.test.verdict
+
+
+def disc_config(cfg: DictConfig) -> DiscriminatorConfig:
+    return DiscriminatorConfig(**OmegaConf.to_container(cfg, resolve=True))
+
+
+def classifier_test(
+    x: np.ndarray,
+    lengths: np.ndarray,
+    data: Labelled,
+    disc: DiscriminatorConfig,
+    verdict_cfg: DictConfig,
+    seed: int,
+    on_epoch: EpochCallback | None = None,
+) -> tuple[TestResult, History]:
+    """Train on the train split, early-stop on validation, score the held-out test split."""
+    tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
+    norm = Standardiser(x[tr], lengths[tr])
+
+    def split(mask: np.ndarray) -> Split:
+        return Split.from_numpy(norm(x[mask]), lengths[mask], data.label[mask])
+
+    train_split, val_split, test_split = split(tr), split(va), split(te)
+    model, hist = train(train_split, val_split, disc, seed, on_epoch)
+    correct = count_correct(model, test_split)
+    result = decide(
+        correct,
+        len(test_split),
+        margin=float(verdict_cfg.margin),
+        alpha=float(verdict_cfg.alpha),
+        confidence=float(verdict_cfg.confidence),
+    )
+    return result, hist
+
+
+def run_tests(
+    data: Labelled,
+    schema: Schema,
+    cfg: DictConfig,
+    seed: int,
+    on_epoch: EpochCallback | None = None,
+) -> CellResult:
+    """The trajectory test and (if enabled) the initial-state control on one labelled dataset."""
+    x, lengths = padded_features(data.trajs, schema)
+    disc = disc_config(cfg.discriminator)
+    test, hist = classifier_test(x, lengths, data, disc, cfg.verdict, derive_seed(seed, "train"), on_epoch)
+    init = None
+    if cfg.control.initial_state:
+        init, _ = classifier_test(
+            x[:, :1], np.minimum(lengths, 1), data, disc, cfg.verdict, derive_seed(seed, "init-control")
+        )
+    return CellResult(
+        test=test,
+        history=hist,
+        init=init,
+        n_train=int((data.split == TRAIN).sum()),
+        n_val=int((data.split == VAL).sum()),
+    )
+
+
+def in_support(data: Labelled, schema: Schema, support: Sequence[Any]) -> np.ndarray:
+    """Per trajectory: does its start satisfy every ``init_support`` condition?"""
+    keep = np.ones(data.trajs.n_traj, dtype=bool)
+    for i, cond in enumerate(support):
+        where = f"env.init_support[{i}]"
+        if "field" not in cond:
+            raise SchemaError(f"{where} needs a 'field' (a point field) and a 'disc' radius or a 'box'")
+        f = schema.field(cond["field"])
+        start = data.trajs.initial(list(f.columns))
+        if "disc" in cond:
+            keep &= np.linalg.norm(start, axis=1) <= float(cond["disc"])
+        elif "box" in cond:
+            for axis, (lo, hi) in cond["box"].items():
+                j = schema.frame.axis_index(axis)
+                keep &= (start[:, j] >= lo) & (start[:, j] <= hi)
+        else:
+            raise SchemaError(f"{where} needs a 'disc' radius or a 'box' of per-axis [low, high]")
+    return keep
+
+
+def matched_subset(data: Labelled, schema: Schema, support: Sequence[Any], seed: int) -> Labelled:
+    """Trajectories starting inside the declared support, balanced 50/50 within each split."""
+    keep = in_support(data, schema, support)
+    rng = rng_for(seed, "matched")
+    for s in (TRAIN, VAL, TEST):
+        idx = [np.flatnonzero(keep & (data.split == s) & (data.label == lab)) for lab in (0, 1)]
+        n = min(len(idx[0]), len(idx[1]))
+        for group in idx:
+            if len(group) > n:
+                keep[rng.choice(group, size=len(group) - n, replace=False)] = False
+    return data.select(keep)

@@ -1,0 +1,228 @@
+"""Stage 4: collate a sweep's runs from MLflow into paper-style tables.
+
+One table per environment: rows are transforms in the paper's order, columns are policies,
+cells are test accuracy in %, **bold** where symmetric, ``?`` inconclusive, ``†`` confounded
+(the initial-state control fired), ``✗`` failed. Writes ``table.md``, ``table.tex``,
+``table.csv`` and ``table.png`` under ``outputs/<experiment>/`` and prints the table.
+
+The CSV's first columns are a contract later work relies on:
+``env, policy, transform, accuracy, ci_low, ci_high, p_value, verdict, n_test``.
+Repeats over seeds are pooled (their test sets are independent, so the pooled count is still
+binomial) and their spread is given as ``accuracy_std`` over ``n_seeds``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import sys
+from collections import defaultdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from symsweep.store import atomic_path
+from symsweep.tracking import CELL_KEY, ERROR, Tracker, tracking_uri
+from symsweep.transforms import sort_key
+from symsweep.verdict import CONFOUNDED, FAILED, INCONCLUSIVE, SYMMETRIC, decide
+
+CONTRACT = ("env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict", "n_test")
+MARKS = {INCONCLUSIVE: "?", CONFOUNDED: "†", FAILED: "✗"}
+
+
+@dataclass
+class Row:
+    env: str
+    policy: str
+    transform: str
+    accuracy: float
+    ci_low: float
+    ci_high: float
+    p_value: float
+    verdict: str
+    n_test: int
+    accuracy_std: float
+    n_seeds: int
+    init_accuracy: float
+    error: str
+
+
+def _latest_per_cell(runs: list) -> list:
+    """A resumed sweep may hold a FAILED or KILLED attempt and a FINISHED one: keep the best."""
+    rank = {"FINISHED": 0, "RUNNING": 1, "FAILED": 2, "KILLED": 3}
+    best: dict[str, object] = {}
+    for r in runs:
+        key = r.data.tags.get(CELL_KEY, r.info.run_id)
+        cur = best.get(key)
+        if cur is None or (rank.get(r.info.status, 9), -r.info.start_time) < (rank.get(cur.info.status, 9), -cur.info.start_time):
+            best[key] = r
+    return list(best.values())
+
+
+def failed_cells(tracker: Tracker, parent_id: str) -> list[str]:
+    return [r.info.run_name for r in _latest_per_cell(tracker.children(parent_id)) if r.info.status != "FINISHED"]
+
+
+def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha: float | None = None) -> list[Row]:
+    groups: dict[tuple[str, str, str], list] = defaultdict(list)
+    for r in _latest_per_cell(tracker.children(parent_id)):
+        t = r.data.tags
+        groups[(t.get("symsweep.env", "?"), t.get("symsweep.policy", "?"), t.get("symsweep.transform", "?"))].append(r)
+    rows = []
+    for (env, policy, transform), runs in groups.items():
+        ok = [r for r in runs if r.info.status == "FINISHED" and "n_test" in r.data.metrics]
+        if not ok:
+            err = next((r.data.tags.get(ERROR, "") for r in runs if r.data.tags.get(ERROR)), "not finished")
+            rows.append(Row(env, policy, transform, math.nan, math.nan, math.nan, math.nan, FAILED, 0, math.nan, 0, math.nan, err))
+            continue
+        m = [r.data.metrics for r in ok]
+        n = int(sum(x["n_test"] for x in m))
+        correct = int(round(sum(x["test_accuracy"] * x["n_test"] for x in m)))
+        params = ok[0].data.params
+        res = decide(
+            correct,
+            n,
+            margin=float(params.get("verdict.margin", 0.05) if margin is None else margin),
+            alpha=float(params.get("verdict.alpha", 0.01) if alpha is None else alpha),
+            confidence=float(params.get("verdict.confidence", 0.95)),
+        )
+        confounded = any(r.data.tags.get("symsweep.verdict") == CONFOUNDED for r in ok)
+        verdict = CONFOUNDED if confounded else (res.verdict if len(ok) > 1 else ok[0].data.tags.get("symsweep.verdict", res.verdict))
+        accs = [x["test_accuracy"] for x in m]
+        inits = [x["init_accuracy"] for x in m if "init_accuracy" in x]
+        rows.append(
+            Row(env, policy, transform, res.accuracy, res.ci_low, res.ci_high, res.p_value, verdict, n,
+                float(np.std(accs)) if len(accs) > 1 else 0.0, len(ok),
+                float(np.mean(inits)) if inits else math.nan, "")
+        )
+    rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy))
+    return rows
+
+
+def cell_text(row: Row, bold: tuple[str, str] = ("", "")) -> str:
+    if row.verdict == FAILED:
+        return MARKS[FAILED]
+    txt = f"{100 * row.accuracy:.1f}"
+    if row.n_seeds > 1:
+        txt += f"±{100 * row.accuracy_std:.1f}"
+    if row.verdict == SYMMETRIC:
+        txt = f"{bold[0]}{txt}{bold[1]}"
+    return txt + MARKS.get(row.verdict, "")
+
+
+def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[str, str], Row]]]:
+    out: dict[str, tuple[list[str], list[str], dict]] = {}
+    for r in rows:
+        transforms, policies, cells = out.setdefault(r.env, ([], [], {}))
+        if r.transform not in transforms:
+            transforms.append(r.transform)
+        if r.policy not in policies:
+            policies.append(r.policy)
+        cells[(r.transform, r.policy)] = r
+    for transforms, policies, _ in out.values():
+        transforms.sort(key=sort_key)
+        policies.sort(key=lambda p: (p != "random", p))
+    return out
+
+
+LEGEND = "Test accuracy (%); bold: symmetric (95% CI inside 0.5±margin); ? inconclusive; † confounded (initial states differ); ✗ failed."
+
+
+def to_markdown(rows: list[Row]) -> str:
+    lines = []
+    for env, (transforms, policies, cells) in _grid(rows).items():
+        lines += [f"### {env}", "", "| transform | " + " | ".join(policies) + " |", "|---" * (len(policies) + 1) + "|"]
+        for t in transforms:
+            lines.append(f"| {t} | " + " | ".join(cell_text(cells[(t, p)], ("**", "**")) if (t, p) in cells else "" for p in policies) + " |")
+        lines.append("")
+    return "\n".join(lines + [LEGEND, ""])
+
+
+def to_latex(rows: list[Row]) -> str:
+    out = []
+    for env, (transforms, policies, cells) in _grid(rows).items():
+        out += [
+            "\\begin{table}[t]", "\\centering",
+            f"\\caption{{Discriminator test accuracy (\\%) for {env.replace('_', chr(92) + '_')}. Bold: symmetric.}}",
+            "\\begin{tabular}{|l|" + "c|" * len(policies) + "}", "\\hline",
+            "\\textbf{Transformation} & " + " & ".join(f"\\textbf{{{p}}}" for p in policies) + " \\\\", "\\hline",
+        ]
+        for t in transforms:
+            vals = [cell_text(cells[(t, p)], ("\\textbf{", "}")).replace("†", "$^\\dagger$").replace("✗", "--").replace("±", "$\\pm$")
+                    if (t, p) in cells else "" for p in policies]
+            out.append(t.replace("_", "\\_") + " & " + " & ".join(vals) + " \\\\ \\hline")
+        out += ["\\end{tabular}", "\\end{table}", ""]
+    return "\n".join(out)
+
+
+def to_csv(rows: list[Row]) -> str:
+    buf = io.StringIO()
+    fields = list(CONTRACT) + [f for f in asdict(rows[0]) if f not in CONTRACT] if rows else list(CONTRACT)
+    w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow(asdict(r))
+    return buf.getvalue()
+
+
+def to_rich(rows: list[Row]) -> list[Table]:
+    tables = []
+    for env, (transforms, policies, cells) in _grid(rows).items():
+        tab = Table(title=f"{env}: discriminator test accuracy (%)", caption=LEGEND)
+        tab.add_column("transform")
+        for p in policies:
+            tab.add_column(p, justify="right")
+        for t in transforms:
+            tab.add_row(t, *(cell_text(cells[(t, p)], ("[bold green]", "[/]")) if (t, p) in cells else "" for p in policies))
+        tables.append(tab)
+    return tables
+
+
+def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: str | None = None,
+                 console: Console | None = None) -> list[Row]:
+    from symsweep.errors import SymsweepError
+    from symsweep.plots import heatmap
+
+    parent_id = parent_id or tracker.latest_parent(experiment)
+    if parent_id is None:
+        raise SymsweepError(f"no sweep found for experiment {experiment!r} at {tracker.uri}; run `python -m symsweep +experiment={experiment} -m` first")
+    rows = collate(tracker, parent_id)
+    out = Path(outputs) / experiment
+    for name, text in (("table.md", to_markdown(rows)), ("table.tex", to_latex(rows)), ("table.csv", to_csv(rows))):
+        with atomic_path(out / name) as tmp:
+            tmp.write_text(text)
+    panels = {}
+    for env, (transforms, policies, cells) in _grid(rows).items():
+        acc = np.array([[cells[(t, p)].accuracy if (t, p) in cells else np.nan for p in policies] for t in transforms])
+        labels = [[cell_text(cells[(t, p)]) if (t, p) in cells else "" for p in policies] for t in transforms]
+        panels[env] = (transforms, policies, acc, labels)
+    if panels:
+        with atomic_path(out / "table.png") as tmp:
+            heatmap(panels, tmp)
+    console = console or Console()
+    for tab in to_rich(rows):
+        console.print(tab)
+    console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    from symsweep.errors import SymsweepError
+
+    ap = argparse.ArgumentParser(prog="python -m symsweep.report", description="Collate a sweep's MLflow runs into tables.")
+    ap.add_argument("experiment", help="the +experiment name, e.g. quick")
+    ap.add_argument("--run", help="parent run id of the sweep (default: the latest sweep)")
+    ap.add_argument("--tracking-uri", default="sqlite:///mlflow.db")
+    ap.add_argument("--outputs", default="outputs")
+    args = ap.parse_args(argv)
+    try:
+        write_report(Tracker(tracking_uri(args.tracking_uri)), args.experiment, Path(args.outputs), args.run)
+    except SymsweepError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0

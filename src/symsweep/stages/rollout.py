@@ -1,0 +1,106 @@
+"""Stage 1: roll a policy out in a simulator and store the trajectories as Parquet.
+
+The file is named by a hash of everything that determines its contents (the simulator and
+policy configs, the policy's weights, the number of trajectories and the seed), so every job
+of a sweep that needs the same data finds the same file, and a changed policy file makes a
+new one. A file lock makes sure that only one of several concurrent jobs writes it.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+
+from symsweep.envs.base import BatchedSim
+from symsweep.policies.base import Policy
+from symsweep.progress import progress_bar
+from symsweep.seeding import content_hash, rng_for
+from symsweep.store import file_lock, write_trajectories
+from symsweep.systems import check_columns, make_policy, make_schema, make_sim, plain
+from symsweep.trajectories import Trajectories
+
+log = logging.getLogger(__name__)
+
+
+def simulate(sim: BatchedSim, policy: Policy, n_traj: int, rng: np.random.Generator, batch: int = 4096) -> Trajectories:
+    """Run ``n_traj`` episodes in batches; rows for each trajectory are contiguous.
+
+    Episodes that terminate early simply stop contributing rows, so trajectories may have
+    different lengths.
+    """
+    cols = sim.state_columns + sim.action_columns
+    parts: list[np.ndarray] = []
+    ids: list[np.ndarray] = []
+    steps: list[np.ndarray] = []
+    with progress_bar() as bar:
+        task = bar.add_task("rollout", total=n_traj)
+        for start in range(0, n_traj, batch):
+            n = min(batch, n_traj - start)
+            state = sim.reset(n, rng)
+            rows = np.zeros((n, sim.horizon, len(cols)), dtype=np.float32)
+            alive = np.ones((n, sim.horizon), dtype=bool)
+            live = np.ones(n, dtype=bool)
+            for t in range(sim.horizon):
+                obs = sim.observe(state)
+                act = policy.act(obs, rng)
+                rows[:, t] = np.concatenate([obs, act], axis=1)
+                alive[:, t] = live
+                state = sim.step(state, act)
+                live = live & ~sim.done(state)
+            parts.append(rows[alive])
+            ids.append(np.repeat(np.arange(start, start + n), alive.sum(axis=1)))
+            steps.append(np.nonzero(alive)[1])
+            bar.update(task, advance=n)
+    flat = np.concatenate(parts)
+    return Trajectories(
+        traj_id=np.concatenate(ids).astype(np.int64),
+        t=(np.concatenate(steps) * sim.dt).astype(np.float32),
+        columns={c: flat[:, j] for j, c in enumerate(cols)},
+    )
+
+
+def rollout_key(cfg: DictConfig, policy: Policy) -> str:
+    return content_hash(
+        {
+            "env": plain(cfg.env.sim),
+            "policy": plain(cfg.policy.agent),
+            "policy_fingerprint": policy.fingerprint(),
+            "n_traj": int(cfg.data.n_traj),
+            "seed": int(cfg.seed),
+        }
+    )
+
+
+def rollout_path(cfg: DictConfig, key: str) -> Path:
+    return Path(cfg.paths.data) / "rollouts" / cfg.env.name / cfg.policy.name / f"seed{cfg.seed}-{key}.parquet"
+
+
+def ensure_rollout(cfg: DictConfig) -> tuple[Path, str]:
+    """The rollout file for this config, made if missing; returns (path, content key)."""
+    sim = make_sim(cfg.env)
+    schema = make_schema(cfg.env)
+    check_columns(schema, sim.state_columns + sim.action_columns, f"env {cfg.env.name}")
+    policy = make_policy(cfg.policy, sim)
+    key = rollout_key(cfg, policy)
+    path = rollout_path(cfg, key)
+    with file_lock(path):
+        if path.exists():
+            log.info("rollout cached: %s", path)
+            return path, key
+        trajs = simulate(sim, policy, int(cfg.data.n_traj), rng_for(cfg.seed, "rollout"), int(cfg.data.rollout_batch))
+        trajs.meta = {
+            "kind": "rollout",
+            "env": cfg.env.name,
+            "policy": cfg.policy.name,
+            "seed": int(cfg.seed),
+            "config_hash": key,
+            "schema": schema.to_dict(),
+            "state_columns": list(sim.state_columns),
+            "action_columns": list(sim.action_columns),
+        }
+        write_trajectories(path, trajs)
+        log.info("rollout written: %s (%d trajectories)", path, trajs.n_traj)
+    return path, key

@@ -1,0 +1,137 @@
+"""Stage 2: turn a rollout into a labelled dataset for one transform.
+
+Each source trajectory is used exactly once: it is either kept (label 0) or transformed
+(label 1), never both, so the discriminator cannot win by spotting a trajectory and its own
+image. Trajectories are split into train, validation and test before labelling, and each
+split is labelled half and half, so chance is exactly 50% everywhere.
+
+The split and the choice of which trajectories to transform depend only on the seed, not on
+the transform: every cell of a sweep is tested on the same trajectories, which makes cells
+directly comparable. Only the fed columns are stored, so a labelled file is never larger than
+the rollout it came from.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+
+from symsweep.errors import DataError
+from symsweep.schema import Schema
+from symsweep.seeding import content_hash, rng_for
+from symsweep.store import file_lock, read_trajectories, write_trajectories
+from symsweep.trajectories import Trajectories
+from symsweep.transforms import Transform
+
+log = logging.getLogger(__name__)
+
+TRAIN, VAL, TEST = 0, 1, 2
+
+
+@dataclass
+class Labelled:
+    """A labelled dataset in memory: the trajectories plus one label and split per trajectory."""
+
+    trajs: Trajectories
+    label: np.ndarray  # (n_traj,) int8
+    split: np.ndarray  # (n_traj,) int8
+
+    def select(self, mask: np.ndarray) -> Labelled:
+        return Labelled(self.trajs.select(mask), self.label[mask], self.split[mask])
+
+
+def assign_splits(n: int, fractions: dict[str, float], rng: np.random.Generator) -> np.ndarray:
+    """Split ids per trajectory, with sizes rounded from the fractions and a random order."""
+    f = np.array([fractions["train"], fractions["val"], fractions["test"]], dtype=float)
+    if np.any(f <= 0):
+        raise DataError(f"data.splits must all be positive, got {fractions}")
+    counts = np.floor(f / f.sum() * n).astype(int)
+    counts[0] += n - counts.sum()
+    split = np.repeat(np.arange(3, dtype=np.int8), counts)
+    return split[rng.permutation(n)]
+
+
+def assign_labels(split: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Half of each split transformed (label 1), chosen at random."""
+    label = np.zeros(len(split), dtype=np.int8)
+    for s in (TRAIN, VAL, TEST):
+        idx = np.flatnonzero(split == s)
+        chosen = rng.permutation(idx)[: len(idx) // 2]
+        label[chosen] = 1
+    return label
+
+
+def label_and_transform(
+    trajs: Trajectories, schema: Schema, transform: Transform, seed: int, fractions: dict[str, float]
+) -> Labelled:
+    """Split, label, and apply ``transform`` to the label-1 trajectories (fed columns only)."""
+    if trajs.n_traj < 6:
+        raise DataError(f"only {trajs.n_traj} trajectories; a two-sample test needs at least 6 (2 per split)")
+    split = assign_splits(trajs.n_traj, fractions, rng_for(seed, "split"))
+    label = assign_labels(split, rng_for(seed, "label"))
+    keep = schema.fed_columns
+    anchor_cols = list(schema.field(schema.frame.anchor).columns) if schema.frame.anchor else []
+    cols = {c: trajs.columns[c].astype(np.float32, copy=True) for c in dict.fromkeys(keep + anchor_cols)}
+    chosen = label == 1
+    if not transform.is_identity and chosen.any():
+        sub = Trajectories(trajs.traj_id, trajs.t, cols).select(chosen)
+        anchor0 = sub.initial(anchor_cols) if anchor_cols else None
+        R, b = transform.sample(sub.n_traj, rng_for(seed, "transform", transform.spec), anchor0)
+        fields = tuple(f for f in schema.fields if f.feed or f.name == schema.frame.anchor)
+        moved = schema.apply(sub.columns, R, b, sub.row_traj, fields)
+        rows = chosen[trajs.row_traj]
+        for c in keep:
+            cols[c][rows] = moved[c]
+    out = Trajectories(trajs.traj_id, trajs.t, {c: cols[c] for c in keep}, meta=dict(trajs.meta))
+    return Labelled(out, label, split)
+
+
+def labelled_key(rollout_key: str, schema: Schema, transform: Transform, seed: int, fractions: dict) -> str:
+    return content_hash(
+        {"rollout": rollout_key, "schema": schema.to_dict(), "transform": transform.spec, "seed": seed, "splits": fractions}
+    )
+
+
+def ensure_labelled(
+    cfg: DictConfig, rollout_file: Path, rollout_key: str, schema: Schema, transform: Transform
+) -> tuple[Path, str]:
+    """The labelled file for this cell, made from ``rollout_file`` if missing."""
+    fractions = {k: float(v) for k, v in cfg.data.splits.items()}
+    key = labelled_key(rollout_key, schema, transform, int(cfg.seed), fractions)
+    safe = transform.spec.replace("+", "_then_")
+    path = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe / f"seed{cfg.seed}-{key}.parquet"
+    with file_lock(path):
+        if path.exists():
+            log.info("labelled dataset cached: %s", path)
+            return path, key
+        trajs = read_trajectories(rollout_file, columns=schema.columns)
+        data = label_and_transform(trajs, schema, transform, int(cfg.seed), fractions)
+        data.trajs.meta.update(
+            {
+                "kind": "labelled",
+                "transform": transform.spec,
+                "source": str(rollout_file),
+                "source_hash": rollout_key,
+                "config_hash": key,
+                "schema": schema.to_dict(),
+            }
+        )
+        rows = data.trajs.row_traj
+        write_trajectories(path, data.trajs, extra={"label": data.label[rows], "split": data.split[rows]})
+        log.info("labelled dataset written: %s", path)
+    return path, key
+
+
+def read_labelled(path: Path, schema: Schema) -> Labelled:
+    trajs = read_trajectories(path, columns=schema.fed_columns, extra=("label", "split"))
+    first = trajs.offsets[:-1]
+    label = trajs.columns.pop("label")
+    split = trajs.columns.pop("split")
+    for name, arr in (("label", label), ("split", split)):
+        if np.any(arr != arr[first][trajs.row_traj]):
+            raise DataError(f"{path}: column {name!r} changes within a trajectory; it must be constant per traj_id")
+    return Labelled(trajs, label[first].astype(np.int8), split[first].astype(np.int8))

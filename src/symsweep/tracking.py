@@ -1,0 +1,206 @@
+"""Everything MLflow, in one place.
+
+Layout: one MLflow experiment per ``+experiment``; one *parent* run per sweep; one *child*
+run per cell (environment x policy x transform x seed), linked by ``mlflow.parentRunId``.
+Children carry the cell's params, per-epoch curves, test metrics, the verdict as a tag, the
+resolved config and a learning-curve PNG.
+
+Runs are written through :class:`MlflowClient` with explicit run ids, never the fluent
+"active run" global, so that jobs sharing a process (Hydra's basic launcher) cannot leak
+state into each other. Each cell is identified by ``symsweep.cell_key``, a hash of everything
+that determines its result; that is what makes reruns skip finished work.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from mlflow.entities import Metric, Param, RunTag
+from mlflow.exceptions import MlflowException
+from mlflow.tracking import MlflowClient
+
+log = logging.getLogger(__name__)
+
+PARENT_TAG = "mlflow.parentRunId"
+CELL_KEY = "symsweep.cell_key"
+SWEEP_KEY = "symsweep.sweep_key"
+ROLE = "symsweep.role"
+VERDICT = "symsweep.verdict"
+ERROR = "symsweep.error"
+REUSED_FROM = "symsweep.reused_from"
+CELL_TAGS = ("env", "policy", "transform", "seed")
+
+
+def tracking_uri(raw: str, root: Path | None = None) -> str:
+    """Make a relative ``sqlite:///file.db`` absolute, so joblib workers all hit the same file."""
+    prefix = "sqlite:///"
+    if raw.startswith(prefix) and not raw[len(prefix) :].startswith("/"):
+        return prefix + str(((root or Path.cwd()) / raw[len(prefix) :]).resolve())
+    return raw
+
+
+def _retry(fn, *args, attempts: int = 8, **kwargs):
+    """sqlite allows one writer at a time; parallel jobs can briefly see 'database is locked'."""
+    for i in range(attempts):
+        try:
+            return fn(*args, **kwargs)
+        except MlflowException as e:
+            if "locked" not in str(e).lower() or i == attempts - 1:
+                raise
+            time.sleep(0.2 * 2**i)
+    return None  # pragma: no cover
+
+
+class Tracker:
+    def __init__(self, uri: str) -> None:
+        self.uri = uri
+        self.client = MlflowClient(tracking_uri=uri)
+
+    # --------------------------------------------------------------- experiments
+
+    def ensure_experiment(self, name: str, artifact_root: Path | None = None) -> str:
+        """Get or create the experiment. Call once before parallel jobs start: creation races."""
+        exp = self.client.get_experiment_by_name(name)
+        if exp is not None:
+            return exp.experiment_id
+        location = (Path(artifact_root) / name).resolve().as_uri() if artifact_root else None
+        try:
+            return self.client.create_experiment(name, artifact_location=location)
+        except MlflowException:
+            exp = self.client.get_experiment_by_name(name)
+            if exp is None:
+                raise
+            return exp.experiment_id
+
+    # --------------------------------------------------------------- parent runs
+
+    def open_parent(self, experiment_id: str, sweep_key: str, name: str, params: dict[str, Any]) -> str:
+        """Resume the unfinished parent run of this same sweep, or start a new one.
+
+        A sweep that was interrupted (killed, or failed) is resumed under its old parent, so
+        its finished cells stay where they are; a sweep that completed gets a fresh parent.
+        """
+        runs = self.client.search_runs(
+            [experiment_id],
+            filter_string=f"tags.`{SWEEP_KEY}` = '{sweep_key}' and tags.`{ROLE}` = 'sweep'",
+            order_by=["attributes.start_time DESC"],
+            max_results=1,
+        )
+        if runs and runs[0].info.status != "FINISHED":
+            run_id = runs[0].info.run_id
+            _retry(self.client.update_run, run_id, status="RUNNING")
+            log.info("resuming interrupted sweep run %s", run_id)
+            return run_id
+        run = _retry(
+            self.client.create_run,
+            experiment_id,
+            run_name=name,
+            tags={SWEEP_KEY: sweep_key, ROLE: "sweep"},
+        )
+        _retry(self.client.log_batch, run.info.run_id, params=[Param(k, str(v)[:6000]) for k, v in params.items()])
+        return run.info.run_id
+
+    def close_parent(self, run_id: str, failed: bool) -> None:
+        _retry(self.client.set_terminated, run_id, "FAILED" if failed else "FINISHED")
+
+    def latest_parent(self, experiment_name: str) -> str | None:
+        exp = self.client.get_experiment_by_name(experiment_name)
+        if exp is None:
+            return None
+        runs = self.client.search_runs(
+            [exp.experiment_id],
+            filter_string=f"tags.`{ROLE}` = 'sweep'",
+            order_by=["attributes.start_time DESC"],
+            max_results=50,
+        )
+        return runs[0].info.run_id if runs else None
+
+    def children(self, parent_id: str) -> list:
+        parent = self.client.get_run(parent_id)
+        return self.client.search_runs(
+            [parent.info.experiment_id],
+            filter_string=f"tags.`{PARENT_TAG}` = '{parent_id}'",
+            max_results=50000,
+        )
+
+    # --------------------------------------------------------------- cells
+
+    def find_cell(self, experiment_id: str, cell_key: str) -> list:
+        return self.client.search_runs(
+            [experiment_id],
+            filter_string=f"tags.`{CELL_KEY}` = '{cell_key}'",
+            order_by=["attributes.start_time DESC"],
+        )
+
+    def mark_stale(self, runs: list) -> None:
+        """Runs left RUNNING by a killed job are not running any more: say so."""
+        for r in runs:
+            if r.info.status == "RUNNING":
+                _retry(self.client.set_terminated, r.info.run_id, "KILLED")
+                log.info("marked stale run %s KILLED", r.info.run_id)
+
+    def reuse_cell(self, source, experiment_id: str, parent_id: str | None) -> str:
+        """Record a finished cell from an earlier sweep under this sweep, without retraining."""
+        tags = {k: v for k, v in source.data.tags.items() if not k.startswith("mlflow.")}
+        tags[REUSED_FROM] = source.info.run_id
+        if parent_id:
+            tags[PARENT_TAG] = parent_id
+        run = _retry(self.client.create_run, experiment_id, run_name=source.info.run_name, tags=tags)
+        now = int(time.time() * 1000)
+        _retry(
+            self.client.log_batch,
+            run.info.run_id,
+            metrics=[Metric(k, v, now, 0) for k, v in source.data.metrics.items()],
+            params=[Param(k, v) for k, v in source.data.params.items()],
+        )
+        _retry(self.client.set_terminated, run.info.run_id, "FINISHED")
+        return run.info.run_id
+
+    @contextlib.contextmanager
+    def cell_run(
+        self, experiment_id: str, parent_id: str | None, name: str, tags: dict[str, str]
+    ) -> Iterator[CellRun]:
+        """A child run that ends FINISHED, or FAILED with the reason, however the block exits."""
+        all_tags = {**tags, ROLE: "cell"}
+        if parent_id:
+            all_tags[PARENT_TAG] = parent_id
+        run = _retry(self.client.create_run, experiment_id, run_name=name, tags=all_tags)
+        cell = CellRun(self, run.info.run_id)
+        try:
+            yield cell
+        except BaseException as e:
+            reason = f"{type(e).__name__}: {e}"[:4000]
+            with contextlib.suppress(Exception):
+                _retry(self.client.set_tag, cell.run_id, ERROR, reason)
+                _retry(self.client.set_tag, cell.run_id, VERDICT, "failed")
+                _retry(self.client.set_terminated, cell.run_id, "KILLED" if isinstance(e, KeyboardInterrupt) else "FAILED")
+            raise
+        else:
+            _retry(self.client.set_terminated, cell.run_id, "FINISHED")
+
+
+class CellRun:
+    def __init__(self, tracker: Tracker, run_id: str) -> None:
+        self.tracker, self.run_id = tracker, run_id
+
+    def log(self, params: dict[str, Any] | None = None, metrics: dict[str, float] | None = None,
+            tags: dict[str, str] | None = None, steps: dict[str, list[float]] | None = None) -> None:
+        """One batched write: fewer sqlite transactions, so parallel jobs rarely contend."""
+        now = int(time.time() * 1000)
+        ms = [Metric(k, float(v), now, 0) for k, v in (metrics or {}).items() if v is not None and math.isfinite(float(v))]
+        for k, values in (steps or {}).items():
+            ms += [Metric(k, float(v), now, i) for i, v in enumerate(values) if math.isfinite(float(v))]
+        ps = [Param(k, str(v)[:6000]) for k, v in (params or {}).items()]
+        ts = [RunTag(k, str(v)) for k, v in (tags or {}).items()]
+        for i in range(0, max(len(ms), 1), 900):  # log_batch caps metrics per call at 1000
+            _retry(self.tracker.client.log_batch, self.run_id, metrics=ms[i : i + 900],
+                   params=ps if i == 0 else [], tags=ts if i == 0 else [])
+
+    def artifact(self, path: Path) -> None:
+        _retry(self.tracker.client.log_artifact, self.run_id, str(path))

@@ -1,0 +1,214 @@
+"""Candidate group elements: the paper's Table 1 plus the identity control.
+
+A transform spec is a ``+``-joined list of tokens, applied left to right::
+
+    identity                  the control: nothing changes
+    c<n>[_<axis>]             rotation by 360/n degrees (c2, c3, c4, c6, c8, or any n)
+    rotate[_<axis>]           rotation by an angle drawn uniformly for each trajectory
+    reflect_<axis>            negate that coordinate (mirror across the plane axis = 0)
+    translate_<axis>          shift along the axis by a random offset within the bounds
+
+so ``c4+reflect_x`` rotates by 90 degrees and then mirrors x. Rotations without an axis turn
+about the frame's rotation axis (the plane itself in 2d). Everything is checked against the
+schema by :func:`parse_transform` before any data is touched, so a transform that the frame
+cannot have fails at once with a message that names it.
+
+Translations wrap: the offset is drawn uniformly in [-W, W] (W the domain width, as the paper
+says: "randomly add or subtract a value within domain bounds") and then adjusted so that the
+anchor's *starting* position wraps back into the domain. When starts are uniform over the
+domain box, translated starts are uniform too, so the initial distribution is unchanged and
+the test is one of the dynamics alone.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from symsweep.errors import TransformError
+from symsweep.schema import Frame, Schema
+
+_TOKEN = re.compile(r"^(?:(identity)|c(\d+)(?:_(\w+))?|rotate(?:_(\w+))?|reflect_(\w+)|translate_(\w+))$")
+
+#: The paper's row order; the report sorts rows by this and puts anything else after.
+PAPER_ORDER = (
+    "identity",
+    "c2",
+    "c3",
+    "c4",
+    "c6",
+    "c8",
+    "rotate",
+    "rotate_x",
+    "rotate_y",
+    "rotate_z",
+    "reflect_x",
+    "reflect_y",
+    "reflect_z",
+    "translate_x",
+    "translate_y",
+    "translate_z",
+)
+
+
+@dataclass(frozen=True)
+class Token:
+    """One generator of a composed transform.
+
+    ``op`` is identity, rotation, reflection or translation; ``order`` is n for a Cn
+    rotation and None for a uniformly random angle.
+    """
+
+    op: str
+    axis: int | None = None
+    order: int | None = None
+
+
+@dataclass(frozen=True)
+class Transform:
+    spec: str
+    tokens: tuple[Token, ...]
+    schema: Schema
+
+    @property
+    def is_identity(self) -> bool:
+        return all(t.op == "identity" for t in self.tokens)
+
+    @property
+    def is_random(self) -> bool:
+        """Whether each trajectory gets its own element (general rotation, translation)."""
+        return any((t.op == "rotate" and t.order is None) or t.op == "translate" for t in self.tokens)
+
+    def sample(self, n: int, rng: np.random.Generator, anchor0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Draw ``n`` elements ``(R[n,d,d], b[n,d])``, one per trajectory.
+
+        ``anchor0`` holds each trajectory's starting anchor position, which wrapped
+        translations need; the running composition moves it as each token acts.
+        """
+        d = self.schema.frame.dim
+        R = np.broadcast_to(np.eye(d), (n, d, d)).copy()
+        b = np.zeros((n, d))
+        for tok in self.tokens:
+            if tok.op == "identity":
+                continue
+            if tok.op == "translate":
+                if anchor0 is None:
+                    raise TransformError(f"{self.spec}: translation needs each trajectory's starting anchor position")
+                start = np.einsum("nij,nj->ni", R, anchor0) + b
+                step = np.zeros((n, d))
+                step[:, tok.axis] = _wrapped_offset(self.schema.frame, tok.axis, start[:, tok.axis], rng)
+                b = b + step
+                continue
+            G = _linear(tok, n, d, self.schema.frame, rng)
+            R = np.einsum("nij,njk->nik", G, R)
+            b = np.einsum("nij,nj->ni", G, b)
+        return R, b
+
+
+def _wrapped_offset(frame: Frame, axis: int, start: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    lo, hi = frame.bounds[frame.axes[axis]]
+    width = hi - lo
+    delta = rng.uniform(-width, width, size=start.shape)
+    wrapped = lo + np.mod(start + delta - lo, width)
+    return wrapped - start
+
+
+def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) -> np.ndarray:
+    if tok.op == "reflect":
+        G = np.broadcast_to(np.eye(d), (n, d, d)).copy()
+        G[:, tok.axis, tok.axis] = -1.0
+        return G
+    theta = np.full(n, 2.0 * np.pi / tok.order) if tok.order is not None else rng.uniform(-np.pi, np.pi, size=n)
+    return rotation_matrices(theta, d, tok.axis)
+
+
+def rotation_matrices(theta: np.ndarray, dim: int, axis: int | None) -> np.ndarray:
+    """Right-handed rotations by ``theta`` about ``axis`` (ignored in 2d)."""
+    c, s = np.cos(theta), np.sin(theta)
+    n = theta.shape[0]
+    if dim == 2:
+        G = np.empty((n, 2, 2))
+        G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = c, -s, s, c
+        return G
+    i, j = {0: (1, 2), 1: (2, 0), 2: (0, 1)}[axis]
+    G = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    G[:, i, i], G[:, i, j], G[:, j, i], G[:, j, j] = c, -s, s, c
+    return G
+
+
+def canonical_name(spec: str) -> str:
+    return "+".join(part.strip() for part in str(spec).split("+"))
+
+
+def parse_transform(spec: str, schema: Schema) -> Transform:
+    """Parse and validate ``spec`` against ``schema``; raise TransformError before any work."""
+    spec = canonical_name(spec)
+    frame = schema.frame
+    tokens = []
+    for part in spec.split("+"):
+        m = _TOKEN.match(part)
+        if not m:
+            raise TransformError(
+                f"unknown transform {part!r} in {spec!r}; use identity, c<n>[_axis], rotate[_axis], "
+                "reflect_<axis> or translate_<axis>, joined with '+'"
+            )
+        ident, order, c_axis, r_axis, refl_axis, trans_axis = m.groups()
+        if ident:
+            tokens.append(Token("identity"))
+        elif order is not None:
+            n = int(order)
+            if n < 1:
+                raise TransformError(f"{part!r}: a Cn rotation needs n >= 1")
+            tokens.append(Token("rotate", _rotation_axis(part, c_axis, frame), n))
+        elif part.startswith("rotate"):
+            tokens.append(Token("rotate", _rotation_axis(part, r_axis, frame)))
+        elif refl_axis is not None:
+            tokens.append(Token("reflect", _in_frame(part, refl_axis, frame)))
+        else:
+            axis = _in_frame(part, trans_axis, frame)
+            name = frame.axes[axis]
+            if name not in frame.bounds:
+                raise TransformError(
+                    f"{part!r} needs domain bounds for axis {name!r}: add schema.frame.bounds.{name}: [low, high]"
+                )
+            if frame.anchor is None:
+                raise TransformError(
+                    f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
+                )
+            tokens.append(Token("translate", axis))
+    transform = Transform(spec=spec, tokens=tuple(tokens), schema=schema)
+    # Probe with sampled elements: catches e.g. rotate_x acting on a yaw measured about z.
+    probe_rng = np.random.default_rng(0)
+    d = frame.dim
+    anchor0 = np.zeros((16, d))
+    R, _ = transform.sample(16, probe_rng, anchor0)
+    why = schema.fits(R)
+    if why:
+        raise TransformError(f"transform {spec!r} does not fit the frame: {why}")
+    return transform
+
+
+def _in_frame(part: str, axis: str, frame: Frame) -> int:
+    if axis not in frame.axes:
+        raise TransformError(f"{part!r}: axis {axis!r} is not in this {frame.dim}d frame's axes {list(frame.axes)}")
+    return frame.axes.index(axis)
+
+
+def _rotation_axis(part: str, axis: str | None, frame: Frame) -> int | None:
+    if frame.dim == 2:
+        if axis is not None and axis != frame.normal:
+            raise TransformError(
+                f"{part!r}: a 2d frame (axes {', '.join(frame.axes)}) only rotates in its plane, about "
+                f"{frame.normal}; a rotation about {axis} needs a 3d frame"
+            )
+        return None
+    return _in_frame(part, axis or frame.rotation_axis, frame)
+
+
+def sort_key(name: str) -> tuple[int, str]:
+    """Paper order first, then anything else alphabetically; matched variants follow their base."""
+    base, _, suffix = name.partition("@")
+    idx = PAPER_ORDER.index(base) if base in PAPER_ORDER else len(PAPER_ORDER)
+    return (idx, base + ("~" + suffix if suffix else ""))
