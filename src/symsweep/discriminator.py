@@ -30,8 +30,8 @@ class DiscriminatorConfig:
     num_layers: int = 1
     lr: float = 3e-3
     batch_size: int = 128
-    max_epochs: int = 40
-    patience: int = 6
+    max_epochs: int = 60
+    patience: int = 12
     weight_decay: float = 0.0
     num_threads: int = 1
 

@@ -173,7 +173,7 @@ def to_csv(rows: list[Row]) -> str:
 def to_rich(rows: list[Row]) -> list[Table]:
     tables = []
     for env, (transforms, policies, cells) in _grid(rows).items():
-        tab = Table(title=f"{env}: discriminator test accuracy (%)", caption=LEGEND)
+        tab = Table(title=f"{env}: discriminator test accuracy (%)")
         tab.add_column("transform")
         for p in policies:
             tab.add_column(p, justify="right")
@@ -207,6 +207,7 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     console = console or Console()
     for tab in to_rich(rows):
         console.print(tab)
+    console.print(LEGEND)
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
     return rows
 

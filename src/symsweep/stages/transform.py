@@ -5,10 +5,11 @@ Each source trajectory is used exactly once: it is either kept (label 0) or tran
 image. Trajectories are split into train, validation and test before labelling, and each
 split is labelled half and half, so chance is exactly 50% everywhere.
 
-The split and the choice of which trajectories to transform depend only on the seed, not on
-the transform: every cell of a sweep is tested on the same trajectories, which makes cells
-directly comparable. Only the fed columns are stored, so a labelled file is never larger than
-the rollout it came from.
+The split depends only on the seed, so every cell of a sweep trains and tests on the same
+trajectories. Which half is transformed is drawn afresh for each transform: with one shared
+labelling, the chance fluctuations of symmetric cells would all be the same fluctuation, and a
+whole table could sit a few points off 50% together. Only the fed columns are stored, so a
+labelled file is never larger than the rollout it came from.
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ def label_and_transform(
     if trajs.n_traj < 6:
         raise DataError(f"only {trajs.n_traj} trajectories; a two-sample test needs at least 6 (2 per split)")
     split = assign_splits(trajs.n_traj, fractions, rng_for(seed, "split"))
-    label = assign_labels(split, rng_for(seed, "label"))
+    label = assign_labels(split, rng_for(seed, "label", transform.spec))
     keep = schema.fed_columns
     anchor_cols = list(schema.field(schema.frame.anchor).columns) if schema.frame.anchor else []
     cols = {c: trajs.columns[c].astype(np.float32, copy=True) for c in dict.fromkeys(keep + anchor_cols)}
