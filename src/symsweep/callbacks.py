@@ -19,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from symsweep.errors import SymsweepError
 from symsweep.seeding import content_hash
+from symsweep.store import atomic_path
 from symsweep.sweep import job_overrides
 from symsweep.tracking import Tracker, tracking_uri
 
@@ -77,6 +78,9 @@ class SweepCallback(Callback):
         tracker = Tracker(info["tracking_uri"])
         failed = failed_cells(tracker, info["parent_run_id"])
         tracker.close_parent(info["parent_run_id"], failed=bool(failed))
+        out = Path(config.paths.outputs) / config.experiment_name
+        with atomic_path(out / "sweep.json") as tmp:
+            tmp.write_text(json.dumps({**info, "experiment": config.experiment_name, "failed": failed}, indent=2))
         if config.report.on_multirun_end:
             write_report(tracker, config.experiment_name, Path(config.paths.outputs), info["parent_run_id"])
         if failed:

@@ -17,7 +17,7 @@ import argparse
 import csv
 import io
 import math
-import sys
+import os
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -212,18 +212,13 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     return rows
 
 
-def main(argv: list[str] | None = None) -> int:
-    from symsweep.errors import SymsweepError
-
+def main(argv: list[str]) -> int:
+    """``python -m symsweep.report <experiment>``: rebuild the tables of a sweep from MLflow."""
     ap = argparse.ArgumentParser(prog="python -m symsweep.report", description="Collate a sweep's MLflow runs into tables.")
-    ap.add_argument("experiment", help="the +experiment name, e.g. quick")
+    ap.add_argument("experiment", help="the experiment name, e.g. quick")
     ap.add_argument("--run", help="parent run id of the sweep (default: the latest sweep)")
-    ap.add_argument("--tracking-uri", default="sqlite:///mlflow.db")
+    ap.add_argument("--tracking-uri", default=os.environ.get("MLFLOW_TRACKING_URI", "sqlite:///mlflow.db"))
     ap.add_argument("--outputs", default="outputs")
     args = ap.parse_args(argv)
-    try:
-        write_report(Tracker(tracking_uri(args.tracking_uri)), args.experiment, Path(args.outputs), args.run)
-    except SymsweepError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    write_report(Tracker(tracking_uri(args.tracking_uri)), args.experiment, Path(args.outputs), args.run)
     return 0

@@ -104,3 +104,13 @@ def ensure_rollout(cfg: DictConfig) -> tuple[Path, str]:
         write_trajectories(path, trajs)
         log.info("rollout written: %s (%d trajectories)", path, trajs.n_traj)
     return path, key
+
+
+def main(argv: list[str]) -> int:
+    """DVC entry point: make every rollout that the experiment's sweep grid needs."""
+    from symsweep.sweep import expand
+
+    made = {ensure_rollout(cfg)[0] for cfg in expand(argv)}
+    for path in sorted(made):
+        print(f"rollout: {path}")
+    return 0

@@ -136,3 +136,16 @@ def read_labelled(path: Path, schema: Schema) -> Labelled:
         if np.any(arr != arr[first][trajs.row_traj]):
             raise DataError(f"{path}: column {name!r} changes within a trajectory; it must be constant per traj_id")
     return Labelled(trajs, label[first].astype(np.int8), split[first].astype(np.int8))
+
+
+def main(argv: list[str]) -> int:
+    """DVC entry point: make every labelled dataset of the experiment's sweep grid."""
+    from symsweep.cell import validate
+    from symsweep.stages.rollout import ensure_rollout
+    from symsweep.sweep import expand
+
+    for cfg in expand(argv):
+        schema, transform = validate(cfg)
+        rollout_file, rollout_key = ensure_rollout(cfg)
+        print(f"labelled: {ensure_labelled(cfg, rollout_file, rollout_key, schema, transform)[0]}")
+    return 0

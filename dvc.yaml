@@ -1,0 +1,76 @@
+# rollout -> transform -> discriminate -> report, as real DVC stages over the Hydra configs.
+#   dvc repro                                   # the quick experiment
+#   dvc exp run -S 'overrides=data.n_traj=2000'  # an experiment with a changed parameter
+vars:
+  - params.yaml
+
+stages:
+  rollout:
+    cmd: python pipeline/rollout.py +experiment=${experiment} ${overrides}
+    deps:
+      - pipeline/rollout.py
+      - src/symsweep/envs
+      - src/symsweep/policies
+      - src/symsweep/stages/rollout.py
+      - conf/env
+      - conf/policy
+    params:
+      - experiment
+      - overrides
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - data/rollouts:
+          persist: true
+
+  transform:
+    cmd: python pipeline/transform.py +experiment=${experiment} ${overrides}
+    deps:
+      - pipeline/transform.py
+      - data/rollouts
+      - src/symsweep/schema.py
+      - src/symsweep/transforms.py
+      - src/symsweep/stages/transform.py
+      - conf/transform
+    params:
+      - experiment
+      - overrides
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - data/labelled:
+          persist: true
+
+  discriminate:
+    cmd: python pipeline/discriminate.py +experiment=${experiment} ${overrides} report.on_multirun_end=false
+    deps:
+      - pipeline/discriminate.py
+      - data/labelled
+      - src/symsweep/discriminator.py
+      - src/symsweep/stages/discriminate.py
+      - src/symsweep/verdict.py
+      - conf/discriminator
+    params:
+      - experiment
+      - overrides
+      - conf/experiment/${experiment}.yaml:
+      - conf/config.yaml:
+          - verdict
+          - control
+    outs:
+      - outputs/${experiment}/sweep.json:
+          cache: false
+
+  report:
+    cmd: python pipeline/report.py ${experiment}
+    deps:
+      - pipeline/report.py
+      - src/symsweep/stages/report.py
+      - outputs/${experiment}/sweep.json
+    outs:
+      - outputs/${experiment}/table.md:
+          cache: false
+      - outputs/${experiment}/table.csv:
+          cache: false
+      - outputs/${experiment}/table.tex:
+          cache: false
+      - outputs/${experiment}/table.png:
+          cache: false

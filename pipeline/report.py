@@ -1,0 +1,12 @@
+"""DVC stage: report. Collates the latest sweep of an experiment from MLflow into tables.
+
+    python pipeline/report.py quick
+"""
+
+import sys
+
+from symsweep.cli import run
+from symsweep.stages.report import main
+
+if __name__ == "__main__":
+    run(main, sys.argv[1:])
