@@ -67,7 +67,9 @@ def make_split(rng: np.random.Generator, n: int, T: int, features: int) -> Split
     return Split.from_numpy(x, lengths, y)
 
 
-def time_training(train_split: Split, val_split: Split, epochs: int, threads: int, seed: int) -> float:
+def time_training(
+    train_split: Split, val_split: Split, epochs: int, threads: int, seed: int
+) -> float:
     """Seconds for one whole ``symsweep.discriminator.train`` call."""
     cfg = DiscriminatorConfig(
         embed_dim=EMBED_DIM,
@@ -133,7 +135,9 @@ def main(argv: list[str] | None = None) -> int:
     loop_s: list[float] = []
     bare_s: list[float] = []
     for r in range(args.repeats):
-        loop_s.append(time_training(train_split, val_split, args.epochs, args.threads, args.seed + r))
+        loop_s.append(
+            time_training(train_split, val_split, args.epochs, args.threads, args.seed + r)
+        )
         torch.set_num_threads(args.threads)
         bare_s.append(time_bare_gru(gru, bare_inputs, args.epochs))
         print(
@@ -144,8 +148,14 @@ def main(argv: list[str] | None = None) -> int:
     loop_rate = steps / statistics.median(loop_s)
     bare_rate = steps / statistics.median(bare_s)
     ratio = loop_rate / bare_rate
-    print(f"training loop (symsweep.discriminator.train): {loop_rate:,.0f} sequence-steps/s (median)")
-    print(f"bare nn.GRU forward+backward:                 {bare_rate:,.0f} sequence-steps/s (median)")
+    print(
+        f"training loop (symsweep.discriminator.train): {loop_rate:,.0f} sequence-steps/s (median)"
+    )
+    print(
+        f"bare nn.GRU forward+backward:                 {bare_rate:,.0f} sequence-steps/s (median)"
+    )
+    verdict = "meets" if ratio >= TARGET else "below"
+    print(f"unrounded ratio {ratio:.4f}: {verdict} the target")
     print(f"ratio: {ratio:.2f} (target >= {TARGET})")
     return 0
 

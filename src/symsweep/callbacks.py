@@ -5,12 +5,16 @@ here, before any work), creates the MLflow experiment once (parallel jobs racing
 it, or to migrate the sqlite schema, is a known MLflow failure), and opens the sweep's parent
 run. After the last job it closes the parent, collates the report, and fails the command if
 any cell failed, so a scheduled job notices.
+
+Hydra turns any ``Exception`` raised by a callback into a warning and carries on, so a
+callback that must stop the command prints its reason and raises ``SystemExit`` instead.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -36,11 +40,17 @@ def sweep_info(sweep_dir: str | Path) -> dict[str, str]:
 
 class SweepCallback(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        try:
+            self._start(config)
+        except SymsweepError as e:
+            _stop(f"error: {e}", 2)
+
+    def _start(self, config: DictConfig) -> None:
         from hydra import compose
 
         from symsweep.cell import validate
 
-        params = OmegaConf.to_container(config.hydra.sweeper.get("params") or {}, resolve=True)
+        params = OmegaConf.to_container(config.hydra.sweeper.params, resolve=True) if config.hydra.sweeper.get("params") else {}
         jobs = job_overrides(params, list(config.hydra.overrides.task))
         transforms = set()
         for overrides in jobs:
@@ -84,4 +94,9 @@ class SweepCallback(Callback):
         if config.report.on_multirun_end:
             write_report(tracker, config.experiment_name, Path(config.paths.outputs), info["parent_run_id"])
         if failed:
-            raise SymsweepError(f"{len(failed)} cell(s) failed: " + "; ".join(failed) + ". See their runs in MLflow.")
+            _stop(f"error: {len(failed)} cell(s) failed: " + "; ".join(failed) + ". See their runs in MLflow.", 1)
+
+
+def _stop(message: str, code: int) -> None:
+    print(message, file=sys.stderr, flush=True)
+    raise SystemExit(code)

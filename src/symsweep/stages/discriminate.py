@@ -24,7 +24,14 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from symsweep.discriminator import DiscriminatorConfig, History, Split, Standardiser, count_correct, train
+from symsweep.discriminator import (
+    DiscriminatorConfig,
+    History,
+    Split,
+    Standardiser,
+    count_correct,
+    train,
+)
 from symsweep.errors import SchemaError
 from symsweep.features import padded_features
 from symsweep.schema import Schema

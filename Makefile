@@ -1,0 +1,28 @@
+# Two commands set up a fresh machine (see README):
+#   make demo   install, then run the quick billiard sweep and print its table
+#   make test   install, then run the test suite
+PY ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+
+.PHONY: install demo test lint
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+# torch first, pinned to the CPU wheel, so the project's torch range is already satisfied
+# and pip never reaches for a multi-GB CUDA build.
+install: $(BIN)/python
+	$(BIN)/pip install -q torch==2.13.0
+	$(BIN)/pip install -q -e '.[dev,dvc]'
+
+demo: install
+	$(BIN)/python -m symsweep +experiment=quick -m
+
+test: install
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q
+
+lint: install
+	$(BIN)/ruff check .

@@ -1,0 +1,76 @@
+"""The quick sweep's physics, asserted end to end: Hydra multirun (joblib) -> MLflow -> table.csv.
+
+Billiard in a square box is exactly D4-symmetric, so without gravity identity, C2, C4 and the
+axis reflections must come out symmetric, while C3, C8 and a general rotation must not. Gravity
+along -y leaves only the x reflection. Starts drawn in a disc are not translation-invariant,
+so translate_x must be flagged confounded; on matched starts the walls make it asymmetric.
+"""
+
+from __future__ import annotations
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+from tests.conftest import read_table, run_cli
+
+# The quick sweep's sizes with a larger test split: 2,250 test trajectories put the 95%
+# interval's half-width near 0.021, so a symmetric cell is called symmetric ~99% of the time.
+# The discriminator keeps its defaults: the matched translation needs the full patience.
+SIZES = ["data.n_traj=5000", "data.splits.train=0.45", "data.splits.val=0.1", "data.splits.test=0.45"]
+
+pytestmark = pytest.mark.integration
+
+
+def test_billiard_without_gravity(workdir):
+    r = run_cli(["-m", "symsweep", "+experiment=quick", *SIZES, "-m"], workdir)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    table = read_table(workdir / "outputs/quick/table.csv")
+    verdict = {t: row["verdict"] for (_, _, t), row in table.items()}
+    for t in ("identity", "c2", "c4", "reflect_x", "reflect_y"):
+        assert verdict[t] == "symmetric", (t, table[("billiard", "random", t)])
+    for t in ("c3", "c8", "rotate"):
+        assert verdict[t] == "asymmetric", (t, table[("billiard", "random", t)])
+    assert verdict["translate_x"] == "confounded"
+    assert verdict["translate_x@matched"] == "asymmetric"
+    row = table[("billiard", "random", "identity")]
+    assert float(row["ci_low"]) <= float(row["accuracy"]) <= float(row["ci_high"])
+    assert int(row["n_test"]) == 2250
+    for f in ("table.md", "table.tex", "table.png", "sweep.json"):
+        assert (workdir / "outputs/quick" / f).stat().st_size > 0
+    assert "billiard" in r.stdout and "reflect_x" in r.stdout  # the table was printed
+
+    client = MlflowClient(f"sqlite:///{workdir}/mlflow.db")
+    exp = client.get_experiment_by_name("quick")
+    runs = client.search_runs([exp.experiment_id])
+    parents = [x for x in runs if x.data.tags.get("symsweep.role") == "sweep"]
+    children = [x for x in runs if x.data.tags.get("symsweep.role") == "cell"]
+    assert len(parents) == 1 and parents[0].info.status == "FINISHED"
+    assert len(children) == 10  # nine transforms plus the matched translate_x
+    assert all(c.data.tags["mlflow.parentRunId"] == parents[0].info.run_id for c in children)
+    assert all(c.info.status == "FINISHED" for c in children)
+    c4 = next(c for c in children if c.data.tags["symsweep.transform"] == "c4")
+    assert c4.data.tags["symsweep.verdict"] == "symmetric"
+    assert {"test_accuracy", "ci_low", "ci_high", "p_value", "init_accuracy"} <= set(c4.data.metrics)
+    assert len(client.get_metric_history(c4.info.run_id, "val_accuracy")) >= 2
+    arts = {a.path for a in client.list_artifacts(c4.info.run_id)}
+    assert {"config.yaml", "learning_curve.png"} <= arts
+
+    # A rerun of the same sweep trains nothing: every cell is already finished.
+    again = run_cli(["-m", "symsweep", "+experiment=quick", *SIZES, "-m"], workdir)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert again.stdout.count(", skipped)") + again.stdout.count(", reused)") == 10
+    assert "ran)" not in again.stdout
+
+
+def test_billiard_with_gravity(workdir):
+    r = run_cli(
+        ["-m", "symsweep", "+experiment=quick", "env=billiard_gravity",
+         "transform=identity,reflect_x,reflect_y,c2,c4", *SIZES, "-m"],
+        workdir,
+    )
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    verdict = {t: row["verdict"] for (_, _, t), row in read_table(workdir / "outputs/quick/table.csv").items()}
+    assert verdict["identity"] == "symmetric"
+    assert verdict["reflect_x"] == "symmetric"
+    for t in ("reflect_y", "c2", "c4"):
+        assert verdict[t] == "asymmetric", t
