@@ -11,7 +11,7 @@ import pyarrow.parquet as pq
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import read_table, run_cli
+from tests.conftest import ROOT, read_table, run_cli
 
 pytestmark = pytest.mark.integration
 
@@ -138,8 +138,7 @@ def test_empty_dataset(work):
 
 def test_failed_cell_is_recorded_and_the_others_carry_on(work):
     # Make c4's labelled dataset, then corrupt it: the c4 job fails, identity still runs.
-    r = run_cli(["pipeline/transform.py" if False else "-c",
-                 "from symsweep.stages.transform import main; main(['transform=c4', *%r])" % TINY], work)
+    r = run_cli([str(ROOT / "pipeline/transform.py"), "transform=c4", *TINY], work)
     assert r.returncode == 0, r.stderr[-2000:]
     (bad,) = labelled_files(work, "c4")
     bad.write_bytes(b"garbage")

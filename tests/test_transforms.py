@@ -380,7 +380,6 @@ def test_wrap_angle_known_values():
     np.testing.assert_allclose(wrap_angle(xs), want, atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="src bug: wrap_angle returns +pi for x one ulp below -pi (float mod rounding)")
 def test_wrap_angle_just_below_minus_pi_stays_in_range():
     x = np.nextafter(-np.pi, -np.inf)
     w = float(wrap_angle(x))

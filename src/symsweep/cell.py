@@ -15,6 +15,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.plots import learning_curve
+from symsweep.progress import progress_bar
 from symsweep.schema import Schema
 from symsweep.seeding import content_hash
 from symsweep.stages.discriminate import CellResult, matched_subset, run_tests
@@ -158,7 +159,10 @@ def _record(
                 **extra_params,
             }
         )
-        result = run_tests(data, schema, cfg, int(cfg.seed))
+        with progress_bar() as bar:
+            task = bar.add_task(f"train {transform_name}", total=int(cfg.discriminator.max_epochs))
+            result = run_tests(data, schema, cfg, int(cfg.seed),
+                               on_epoch=lambda epoch, *_: bar.update(task, completed=epoch + 1))
         t, i, h = result.test, result.init, result.history
         metrics = {
             "test_accuracy": t.accuracy,

@@ -54,7 +54,10 @@ class GRUDiscriminator(nn.Module):
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         """Logits (batch,) for ``x`` (batch, T, F); ``mask`` (batch, T) is True on real steps."""
         h, _ = self.gru(self.embed(x))
-        h = h.masked_fill(~mask.unsqueeze(-1), float("-inf"))
+        if not bool(mask.all()):
+            # Adding a (batch, T, 1) bias of 0 / -inf is cheaper forward and backward than
+            # masked_fill over the full (batch, T, hidden) tensor.
+            h = h + torch.where(mask, 0.0, float("-inf")).unsqueeze(-1).to(h.dtype)
         return self.head(h.amax(dim=1)).squeeze(-1)
 
 
@@ -94,7 +97,7 @@ class Split:
 def predict_logits(model: nn.Module, split: Split, batch_size: int = 1024) -> torch.Tensor:
     model.eval()
     out = []
-    with torch.no_grad():
+    with torch.inference_mode():
         for i in range(0, len(split), batch_size):
             out.append(model(split.x[i : i + batch_size], split.mask[i : i + batch_size]))
     return torch.cat(out) if out else torch.zeros(0)
@@ -123,7 +126,8 @@ def train(
     gen = torch.Generator().manual_seed(seed)
     torch.manual_seed(seed)
     model = GRUDiscriminator(train_split.x.shape[-1], cfg.embed_dim, cfg.hidden_dim, cfg.num_layers)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    # The fused kernel updates all parameters in one call instead of a Python loop over them.
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     loss_fn = nn.BCEWithLogitsLoss()
     hist = History()
     best_state, best_val, waited = copy.deepcopy(model.state_dict()), math.inf, 0

@@ -36,7 +36,9 @@ _PLANE_3D = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
 
 def wrap_angle(theta: np.ndarray) -> np.ndarray:
     """Wrap angles into [-pi, pi), so equal headings always compare equal."""
-    return (np.asarray(theta) + np.pi) % (2.0 * np.pi) - np.pi
+    out = (np.asarray(theta) + np.pi) % (2.0 * np.pi) - np.pi
+    # Just below an odd multiple of pi, the mod rounds up to 2*pi and lands on +pi.
+    return np.where(out >= np.pi, out - 2.0 * np.pi, out)
 
 
 @dataclass(frozen=True)
