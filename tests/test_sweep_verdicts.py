@@ -38,6 +38,14 @@ def test_billiard_without_gravity(workdir):
     for f in ("table.md", "table.tex", "table.png", "sweep.json"):
         assert (workdir / "outputs/quick" / f).stat().st_size > 0
     assert "billiard" in r.stdout and "reflect_x" in r.stdout  # the table was printed
+    assert "Joblib.Parallel(n_jobs=2" in r.stdout + r.stderr  # the experiment's launcher took effect
+
+    # The report rebuilds the same table from MLflow on demand.
+    csv_text = (workdir / "outputs/quick/table.csv").read_text()
+    (workdir / "outputs/quick/table.csv").unlink()
+    rep = run_cli(["-m", "symsweep.report", "quick"], workdir)
+    assert rep.returncode == 0, rep.stderr[-2000:]
+    assert (workdir / "outputs/quick/table.csv").read_text() == csv_text
 
     client = MlflowClient(f"sqlite:///{workdir}/mlflow.db")
     exp = client.get_experiment_by_name("quick")

@@ -61,8 +61,8 @@ def app(cfg: DictConfig) -> dict:
 def _record_failure(cfg: DictConfig, error: Exception) -> None:
     """Make sure a failure before the cell's run existed still shows up in MLflow."""
     from symsweep.callbacks import sweep_info
-    from symsweep.cell import cell_key, cell_name
-    from symsweep.tracking import CELL_KEY, ERROR, Tracker
+    from symsweep.cell import cell_key, cell_name, cell_tags
+    from symsweep.tracking import PARENT_TAG, Tracker
 
     info = sweep_info(HydraConfig.get().sweep.dir)
     if not info:
@@ -70,17 +70,10 @@ def _record_failure(cfg: DictConfig, error: Exception) -> None:
     tracker = Tracker(info["tracking_uri"])
     key = cell_key(cfg)
     runs = [r for r in tracker.find_cell(info["experiment_id"], key)
-            if r.data.tags.get("mlflow.parentRunId") == info["parent_run_id"]]
+            if r.data.tags.get(PARENT_TAG) == info["parent_run_id"]]
     if any(r.info.status == "FAILED" for r in runs):
         return  # the cell's own run already says why
-    tags = {CELL_KEY: key, "symsweep.env": cfg.env.name, "symsweep.policy": cfg.policy.name,
-            "symsweep.transform": str(cfg.transform.spec), "symsweep.seed": str(cfg.seed)}
-    try:
-        with tracker.cell_run(info["experiment_id"], info["parent_run_id"], cell_name(cfg), tags) as run:
-            run.log(tags={ERROR: f"{type(error).__name__}: {error}"})
-            raise error
-    except Exception:
-        pass
+    tracker.record_failure(info["experiment_id"], info["parent_run_id"], cell_name(cfg), cell_tags(cfg, key), error)
 
 
 def main() -> None:

@@ -104,6 +104,17 @@ def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list
     return summaries
 
 
+def cell_tags(cfg: DictConfig, key: str, transform_name: str | None = None) -> dict[str, str]:
+    """The tags the report groups by, and the key that reruns look cells up by."""
+    return {
+        CELL_KEY: key,
+        "symsweep.env": cfg.env.name,
+        "symsweep.policy": cfg.policy.name,
+        "symsweep.transform": transform_name or str(cfg.transform.spec),
+        "symsweep.seed": str(cfg.seed),
+    }
+
+
 def cell_name(cfg: DictConfig, variant: str = "") -> str:
     return f"{cfg.env.name}/{cfg.policy.name}/{cfg.transform.spec}{variant}/seed{cfg.seed}"
 
@@ -139,14 +150,7 @@ def _record(
     extra_params: dict,
 ) -> CellResult:
     name = f"{cfg.env.name}/{cfg.policy.name}/{transform_name}/seed{cfg.seed}"
-    tags = {
-        CELL_KEY: key,
-        "symsweep.env": cfg.env.name,
-        "symsweep.policy": cfg.policy.name,
-        "symsweep.transform": transform_name,
-        "symsweep.seed": str(cfg.seed),
-    }
-    with tracker.cell_run(experiment_id, parent_id, name, tags) as run:
+    with tracker.cell_run(experiment_id, parent_id, name, cell_tags(cfg, key, transform_name)) as run:
         run.log(
             params={
                 "env": cfg.env.name,

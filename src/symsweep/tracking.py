@@ -162,6 +162,15 @@ class Tracker:
         _retry(self.client.set_terminated, run.info.run_id, "FINISHED")
         return run.info.run_id
 
+    def record_failure(self, experiment_id: str, parent_id: str | None, name: str, tags: dict[str, str],
+                       error: BaseException) -> None:
+        """A FAILED child run for a cell that died before its own run was created."""
+        all_tags = {**tags, ROLE: "cell", ERROR: f"{type(error).__name__}: {error}"[:4000], VERDICT: "failed"}
+        if parent_id:
+            all_tags[PARENT_TAG] = parent_id
+        run = _retry(self.client.create_run, experiment_id, run_name=name, tags=all_tags)
+        _retry(self.client.set_terminated, run.info.run_id, "FAILED")
+
     @contextlib.contextmanager
     def cell_run(
         self, experiment_id: str, parent_id: str | None, name: str, tags: dict[str, str]
