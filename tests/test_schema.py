@@ -87,7 +87,7 @@ def test_anchor_must_be_a_point_field():
         parse_schema(spec)
 
 
-@pytest.mark.parametrize("dim", [1, 4, "4d", "xyz", None, "2"])
+@pytest.mark.parametrize("dim", [0, 4, "4d", "xyz", None, "2"])
 def test_bad_frame_dim(dim):
     spec = base_2d()
     spec["frame"]["dim"] = dim
@@ -163,3 +163,28 @@ def test_omegaconf_input_accepted():
     assert s.frame.anchor == "pos"
     assert s.fed_columns == ["x0", "y0", "vx0", "vy0"]
     assert parse_schema(s.to_dict()) == s
+
+
+def test_1d_frame_reflects_and_translates_but_never_rotates():
+    import numpy as np
+
+    from symsweep.errors import TransformError
+    from symsweep.transforms import parse_transform
+
+    spec = {
+        "frame": {"dim": "1d", "axes": ["x"], "bounds": {"x": [-1.0, 1.0]}, "anchor": "pos", "origin": {"x": 0.25}},
+        "fields": {"pos": {"kind": "point", "columns": ["p"]}, "vel": {"kind": "vector", "columns": ["v"]}},
+    }
+    schema = parse_schema(spec)
+    assert schema.frame.dim == 1
+    R, b = parse_transform("reflect_x", schema).sample(3, np.random.default_rng(0), np.zeros((3, 1)))
+    out = schema.apply({"p": np.array([0.0, 0.25, 1.0]), "v": np.array([1.0, -2.0, 0.5])}, R, b, np.arange(3))
+    # Mirrored through the frame's origin x = 0.25, not through 0.
+    np.testing.assert_allclose(out["p"], [0.5, 0.25, -0.5])
+    np.testing.assert_allclose(out["v"], [-1.0, 2.0, -0.5])
+    for bad in ("c2", "rotate"):
+        with pytest.raises(TransformError, match="1d frame"):
+            parse_transform(bad, schema)
+    spec["fields"]["heading"] = {"kind": "angle", "columns": ["h"]}
+    with pytest.raises(SchemaError, match="heading.*1d frame"):
+        parse_schema(spec)

@@ -120,11 +120,11 @@ def test_non_contiguous_rows_are_grouped_stably(tmp_path):
     assert back.meta == {}
 
 
-def test_require_t_false_uses_step_index(tmp_path):
+def test_no_t_column_uses_step_index(tmp_path):
     cols = good_table(2, 3)
     del cols["t"]
     path = write_plain(tmp_path / "not.parquet", cols)
-    back = read_trajectories(path, columns=COLS, require_t=False)
+    back = read_trajectories(path, columns=COLS, t_column=None)
     np.testing.assert_array_equal(back.t, [0, 1, 2, 0, 1, 2])
     with pytest.raises(DataError, match="t"):
         read_trajectories(path, columns=COLS)

@@ -21,7 +21,7 @@ from symsweep.seeding import content_hash
 from symsweep.stages.discriminate import CellResult, matched_subset, run_tests
 from symsweep.stages.rollout import ensure_rollout
 from symsweep.stages.transform import Labelled, ensure_labelled, read_labelled
-from symsweep.systems import make_schema, plain
+from symsweep.systems import input_fingerprint, make_schema, plain
 from symsweep.tracking import CELL_KEY, PARENT_TAG, VERDICT, Tracker, tracking_uri
 from symsweep.transforms import Transform, parse_transform
 from symsweep.verdict import CONFOUNDED
@@ -57,6 +57,7 @@ def cell_key(cfg: DictConfig, variant: str = "") -> str:
             "verdict": plain(cfg.verdict),
             "control": plain(cfg.control),
             "seed": int(cfg.seed),
+            "inputs": input_fingerprint(cfg),
             "variant": variant,
         }
     )

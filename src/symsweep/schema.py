@@ -45,7 +45,8 @@ def wrap_angle(theta: np.ndarray) -> np.ndarray:
 class Frame:
     """The coordinate frame that transforms act in.
 
-    ``normal`` names the implicit out-of-plane axis of a 2d frame (so ``rotate_z`` reads
+    ``origin`` is where rotations and reflections are centred (default 0): a system whose
+    mirror plane is not at 0, such as a valley at x = -pi/6, moves it there. ``normal`` names the implicit out-of-plane axis of a 2d frame (so ``rotate_z`` reads
     naturally); ``rotation_axis`` is the axis that a bare ``c4`` or ``rotate`` turns about in
     a 3d frame.
     """
@@ -56,6 +57,12 @@ class Frame:
     anchor: str | None = None
     normal: str = "z"
     rotation_axis: str = "z"
+    origin: tuple[float, ...] = ()
+
+    @property
+    def origin_vector(self) -> np.ndarray:
+        """The point that rotations turn about and reflections mirror through."""
+        return np.asarray(self.origin or (0.0,) * self.dim, dtype=np.float64)
 
     def axis_index(self, name: str) -> int:
         try:
@@ -117,6 +124,7 @@ class Schema:
             "anchor": self.frame.anchor,
             "normal": self.frame.normal,
             "rotation_axis": self.frame.rotation_axis,
+            "origin": dict(zip(self.frame.axes, self.frame.origin_vector.tolist(), strict=True)),
         }
         fields = {}
         for f in self.fields:
@@ -164,11 +172,13 @@ class Schema:
         if f.kind == "scalar":
             return {}
         if f.kind in ("point", "vector", "axial"):
-            v = np.einsum("rij,rj->ri", Rr, stack(f.columns))
             if f.kind == "point":
-                v = v + br
-            elif f.kind == "axial":
-                v = v * det[:, None]
+                o = self.frame.origin_vector
+                v = np.einsum("rij,rj->ri", Rr, stack(f.columns) - o) + o + br
+            else:
+                v = np.einsum("rij,rj->ri", Rr, stack(f.columns))
+                if f.kind == "axial":
+                    v = v * det[:, None]
             return unstack(v)
         if f.kind == "angle":
             e1, e2 = self._plane(f)
@@ -213,6 +223,19 @@ class Schema:
         if f.encoding == "cossin":
             return {f.columns[0]: c.astype(np.float32), f.columns[1]: s.astype(np.float32)}
         return {f.columns[0]: wrap_angle(np.arctan2(s, c)).astype(np.float32)}
+
+    def check_values(self, columns: Mapping[str, np.ndarray], where: str, atol: float = 1e-3) -> None:
+        """Data checks a schema implies: a (cos, sin) pair must lie on the unit circle."""
+        for f in self.fields:
+            if f.kind in ANGLE_KINDS and f.encoding == "cossin":
+                c, s = (np.asarray(columns[col], np.float64) for col in f.columns)
+                off = np.abs(np.hypot(c, s) - 1.0)
+                if off.size and off.max() > atol:
+                    i = int(np.argmax(off))
+                    raise SchemaError(
+                        f"{where}: field {f.name!r} is a (cos, sin) pair, but {f.columns[0]}^2 + {f.columns[1]}^2 is "
+                        f"{np.hypot(c[i], s[i]) ** 2:.4g} at row {i}, not 1; is it really an angle pair?"
+                    )
 
     def fits(self, R: np.ndarray, atol: float = 1e-9) -> str | None:
         """Why elements ``R`` cannot act on this schema, or None if they can.
@@ -259,9 +282,11 @@ def parse_frame(spec: Mapping[str, Any]) -> Frame:
     dim = spec.get("dim")
     if isinstance(dim, str):
         dim = {"2d": 2, "3d": 3}.get(dim.lower(), dim)
-    if dim not in (2, 3):
-        raise SchemaError(f"schema.frame.dim must be 2d or 3d, got {spec.get('dim')!r}")
-    default_axes = ("x", "y") if dim == 2 else ("x", "y", "z")
+    if isinstance(dim, str):
+        dim = {"1d": 1}.get(dim.lower(), dim)
+    if dim not in (1, 2, 3):
+        raise SchemaError(f"schema.frame.dim must be 1d, 2d or 3d, got {spec.get('dim')!r}")
+    default_axes = ("x", "y", "z")[:dim]
     axes = tuple(spec.get("axes") or default_axes)
     if len(axes) != dim or len(set(axes)) != dim:
         raise SchemaError(f"schema.frame.axes must name {dim} distinct axes for a {dim}d frame, got {list(axes)}")
@@ -272,6 +297,11 @@ def parse_frame(spec: Mapping[str, Any]) -> Frame:
         if not (isinstance(lohi, list | tuple) and len(lohi) == 2 and float(lohi[0]) < float(lohi[1])):
             raise SchemaError(f"schema.frame.bounds.{name} must be [low, high] with low < high, got {lohi!r}")
         bounds[name] = (float(lohi[0]), float(lohi[1]))
+    origin_spec = spec.get("origin") or {}
+    unknown = [a for a in origin_spec if a not in axes]
+    if unknown:
+        raise SchemaError(f"schema.frame.origin names axis {unknown[0]!r}, which is not in axes {list(axes)}")
+    origin = tuple(float(origin_spec.get(a, 0.0)) for a in axes)
     normal = spec.get("normal", "z")
     rotation_axis = spec.get("rotation_axis", axes[-1] if dim == 3 else normal)
     if dim == 3 and rotation_axis not in axes:
@@ -283,6 +313,7 @@ def parse_frame(spec: Mapping[str, Any]) -> Frame:
         anchor=spec.get("anchor"),
         normal=normal,
         rotation_axis=rotation_axis,
+        origin=origin,
     )
 
 
@@ -305,6 +336,12 @@ def parse_schema(spec: Mapping[str, Any], where: str = "schema") -> Schema:
         if kind not in KINDS:
             raise SchemaError(f"{loc}.kind is {kind!r}; known kinds are {', '.join(KINDS)}")
         cols = fs.get("columns")
+        if cols is None and ("obs" in fs or "action" in fs):
+            # Index form, for gymnasium envs: obs: [0, 1] means columns obs_0, obs_1.
+            idx = {"obs": fs.get("obs") or [], "action": fs.get("action") or []}
+            if not all(isinstance(i, int) and not isinstance(i, bool) and i >= 0 for v in idx.values() for i in v):
+                raise SchemaError(f"{loc}: obs/action indices must be non-negative integers, got {idx}")
+            cols = [f"obs_{i}" for i in idx["obs"]] + [f"action_{i}" for i in idx["action"]]
         if isinstance(cols, str):
             cols = [cols]
         if not cols or not all(isinstance(c, str) for c in cols):
@@ -341,6 +378,8 @@ def _check_arity(loc: str, kind: str, cols: tuple[str, ...], encoding: str, fram
             raise SchemaError(f"{loc} is axial, which needs a 3d frame; in 2d use angular_rate")
         if n != 3:
             raise SchemaError(f"{loc} is axial, so it needs 3 columns, got {n}")
+    elif frame.dim == 1 and kind in ("angle", "relative_angle", "angular_rate"):
+        raise SchemaError(f"{loc} is an {kind}, which needs a 2d or 3d frame: a 1d frame has no rotations")
     elif kind in ANGLE_KINDS:
         if encoding not in ("scalar", "cossin"):
             raise SchemaError(f"{loc}.encoding must be scalar or cossin, got {encoding!r}")
@@ -349,3 +388,12 @@ def _check_arity(loc: str, kind: str, cols: tuple[str, ...], encoding: str, fram
             raise SchemaError(f"{loc} is an {kind} with {encoding} encoding, so it needs {want} column(s), got {n}")
     elif kind == "angular_rate" and n != 1:
         raise SchemaError(f"{loc} is an angular_rate, so it needs 1 column, got {n}")
+
+
+if __name__ == "__main__":
+    import sys
+
+    from symsweep.cli import run
+    from symsweep.schema_help import main
+
+    run(main, sys.argv[1:])

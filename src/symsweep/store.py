@@ -101,21 +101,27 @@ def read_metadata(path: Path) -> dict[str, Any]:
 
 
 def read_trajectories(
-    path: Path, columns: Sequence[str], extra: Sequence[str] = (), require_t: bool = True
+    path: Path,
+    columns: Sequence[str],
+    extra: Sequence[str] = (),
+    t_column: str | None = "t",
+    traj_id_column: str = "traj_id",
 ) -> Trajectories:
     """Read and validate a trajectory file; every error names the file and the column.
 
     Only ``columns`` (and the ``extra`` int columns) are loaded. Checks: the file exists and
     is Parquet; the columns are present and numeric; the file is not empty; no NaN or Inf;
     ``t`` strictly increasing within each trajectory. Variable lengths are supported, and rows
-    of a trajectory that are not contiguous are grouped (stably, keeping their order).
+    of a trajectory that are not contiguous are grouped (stably, keeping their order). Files
+    written elsewhere may name their id and time columns differently, or have no time column
+    (``t_column=None``: steps are numbered in row order).
     """
     path = _existing(path)
     try:
         schema = pq.read_schema(path)
     except (pa.ArrowInvalid, OSError) as e:
         raise _unreadable(path, e) from None
-    wanted = ["traj_id"] + (["t"] if require_t else []) + list(extra) + list(columns)
+    wanted = [traj_id_column] + ([t_column] if t_column else []) + list(extra) + list(columns)
     missing = [c for c in wanted if c not in schema.names]
     if missing:
         raise DataError(
@@ -135,7 +141,7 @@ def read_trajectories(
     for c in wanted:
         if table.column(c).null_count:
             raise DataError(f"{path}: column {c!r} has {table.column(c).null_count} null value(s)")
-    traj_id = table.column("traj_id").to_numpy().astype(np.int64)
+    traj_id = table.column(traj_id_column).to_numpy().astype(np.int64)
     order = None
     if np.any(np.diff(traj_id) < 0) or _has_split_runs(traj_id):
         order = np.argsort(traj_id, kind="stable")
@@ -157,16 +163,16 @@ def read_trajectories(
                 f"{int(traj_id[first])}); drop or repair those trajectories"
             )
         cols[c] = arr
-    if require_t:
-        t = col("t", np.float32)
+    if t_column:
+        t = col(t_column, np.float32)
         if not np.all(np.isfinite(t)):
-            raise DataError(f"{path}: column 't' has NaN or Inf values")
+            raise DataError(f"{path}: column {t_column!r} has NaN or Inf values")
         same = np.diff(traj_id) == 0
         bad = same & (np.diff(t) <= 0)
         if bad.any():
             first = int(np.argmax(bad))
             raise DataError(
-                f"{path}: column 't' is not strictly increasing within traj_id {int(traj_id[first])} "
+                f"{path}: column {t_column!r} is not strictly increasing within {traj_id_column} {int(traj_id[first])} "
                 f"(row {first + 1}: {t[first]} then {t[first + 1]})"
             )
     else:

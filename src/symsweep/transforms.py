@@ -84,6 +84,8 @@ class Transform:
     def sample(self, n: int, rng: np.random.Generator, anchor0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Draw ``n`` elements ``(R[n,d,d], b[n,d])``, one per trajectory.
 
+        A point maps to ``R (x - o) + o + b``, with ``o`` the frame's origin.
+
         ``anchor0`` holds each trajectory's starting anchor position, which wrapped
         translations need; the running composition moves it as each token acts.
         """
@@ -96,7 +98,8 @@ class Transform:
             if tok.op == "translate":
                 if anchor0 is None:
                     raise TransformError(f"{self.spec}: translation needs each trajectory's starting anchor position")
-                start = np.einsum("nij,nj->ni", R, anchor0) + b
+                o = self.schema.frame.origin_vector
+                start = np.einsum("nij,nj->ni", R, anchor0 - o) + o + b
                 step = np.zeros((n, d))
                 step[:, tok.axis] = _wrapped_offset(self.schema.frame, tok.axis, start[:, tok.axis], rng)
                 b = b + step
@@ -197,6 +200,8 @@ def _in_frame(part: str, axis: str, frame: Frame) -> int:
 
 
 def _rotation_axis(part: str, axis: str | None, frame: Frame) -> int | None:
+    if frame.dim == 1:
+        raise TransformError(f"{part!r}: a 1d frame (axis {frame.axes[0]}) has no rotations; use reflect_ or translate_")
     if frame.dim == 2:
         if axis is not None and axis != frame.normal:
             raise TransformError(

@@ -27,6 +27,10 @@ class BatchedSim(ABC):
     horizon: int
     action_low: np.ndarray
     action_high: np.ndarray
+    #: number of discrete actions, or None for continuous (Box) actions
+    discrete_actions: int | None = None
+    #: most copies alive at once, or None for no limit
+    max_batch: int | None = None
 
     @abstractmethod
     def reset(self, n: int, rng: np.random.Generator) -> Any:

@@ -19,5 +19,8 @@ class GaussianPolicy(Policy):
 
     def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         n = obs.shape[0]
+        if self.sim.discrete_actions:
+            # No scale on a discrete space: the random policy is uniform over its actions.
+            return rng.integers(0, self.sim.discrete_actions, size=(n, 1)).astype(float)
         a = rng.normal(scale=self.std, size=(n, len(self.sim.action_columns)))
         return np.clip(a, self.sim.action_low, self.sim.action_high)

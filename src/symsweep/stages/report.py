@@ -173,7 +173,7 @@ def to_csv(rows: list[Row]) -> str:
 def to_rich(rows: list[Row]) -> list[Table]:
     tables = []
     for env, (transforms, policies, cells) in _grid(rows).items():
-        tab = Table(title=f"{env}: discriminator test accuracy (%)")
+        tab = Table(title=f"{env}: test accuracy (%)", title_justify="left")
         tab.add_column("transform")
         for p in policies:
             tab.add_column(p, justify="right")

@@ -15,11 +15,21 @@ import numpy as np
 from omegaconf import DictConfig
 
 from symsweep.envs.base import BatchedSim
+from symsweep.errors import SchemaError
 from symsweep.policies.base import Policy
 from symsweep.progress import progress_bar
+from symsweep.schema import Schema
 from symsweep.seeding import content_hash, rng_for
-from symsweep.store import file_lock, write_trajectories
-from symsweep.systems import check_columns, make_policy, make_schema, make_sim, plain
+from symsweep.store import file_lock, read_trajectories, write_trajectories
+from symsweep.systems import (
+    check_columns,
+    dataset_files,
+    input_fingerprint,
+    make_policy,
+    make_schema,
+    make_sim,
+    plain,
+)
 from symsweep.trajectories import Trajectories
 
 log = logging.getLogger(__name__)
@@ -32,6 +42,7 @@ def simulate(sim: BatchedSim, policy: Policy, n_traj: int, rng: np.random.Genera
     different lengths.
     """
     cols = sim.state_columns + sim.action_columns
+    batch = min(batch, sim.max_batch or batch)
     parts: list[np.ndarray] = []
     ids: list[np.ndarray] = []
     steps: list[np.ndarray] = []
@@ -80,8 +91,15 @@ def rollout_path(cfg: DictConfig, key: str) -> Path:
 
 def ensure_rollout(cfg: DictConfig) -> tuple[Path, str]:
     """The rollout file for this config, made if missing; returns (path, content key)."""
-    sim = make_sim(cfg.env)
     schema = make_schema(cfg.env)
+    if cfg.env.get("path"):
+        if cfg.policy.get("agent") is not None:
+            raise SchemaError(
+                f"env {cfg.env.name} replays recorded trajectories, so policy {cfg.policy.name!r} would never run; "
+                "use policy=recorded"
+            )
+        return import_dataset(cfg, schema)
+    sim = make_sim(cfg.env)
     check_columns(schema, sim.state_columns + sim.action_columns, f"env {cfg.env.name}")
     policy = make_policy(cfg.policy, sim)
     key = rollout_key(cfg, policy)
@@ -103,6 +121,37 @@ def ensure_rollout(cfg: DictConfig) -> tuple[Path, str]:
         }
         write_trajectories(path, trajs)
         log.info("rollout written: %s (%d trajectories)", path, trajs.n_traj)
+    return path, key
+
+
+def import_dataset(cfg: DictConfig, schema: Schema) -> tuple[Path, str]:
+    """Validate trajectories recorded elsewhere and store them in symsweep's own layout.
+
+    Every file is checked by the same reader as symsweep's own rollouts (missing columns,
+    types, NaN, empty files), and several files are joined with fresh trajectory ids.
+    """
+    files = dataset_files(cfg.env)
+    t_column = cfg.env.get("t_column")
+    id_column = cfg.env.get("traj_id_column", "traj_id")
+    key = content_hash({"files": input_fingerprint(cfg), "columns": schema.columns, "t": t_column, "id": id_column})
+    path = rollout_path(cfg, key)
+    with file_lock(path):
+        if path.exists():
+            log.info("dataset cached: %s", path)
+            return path, key
+        parts = [read_trajectories(f, schema.columns, t_column=t_column, traj_id_column=id_column) for f in files]
+        for f, part in zip(files, parts, strict=True):
+            schema.check_values(part.columns, str(f))
+        offsets = np.cumsum([0] + [p.n_traj for p in parts[:-1]])
+        trajs = Trajectories(
+            traj_id=np.concatenate([p.row_traj + o for p, o in zip(parts, offsets, strict=True)]).astype(np.int64),
+            t=np.concatenate([p.t for p in parts]),
+            columns={c: np.concatenate([p.columns[c] for p in parts]) for c in schema.columns},
+            meta={"kind": "imported", "env": cfg.env.name, "policy": cfg.policy.name, "seed": int(cfg.seed),
+                  "config_hash": key, "schema": schema.to_dict(), "sources": [str(f) for f in files]},
+        )
+        write_trajectories(path, trajs)
+        log.info("dataset imported: %s (%d trajectories from %d file(s))", path, trajs.n_traj, len(files))
     return path, key
 
 

@@ -110,6 +110,7 @@ def ensure_labelled(
             log.info("labelled dataset cached: %s", path)
             return path, key
         trajs = read_trajectories(rollout_file, columns=schema.columns)
+        schema.check_values(trajs.columns, str(rollout_file))
         data = label_and_transform(trajs, schema, transform, int(cfg.seed), fractions)
         data.trajs.meta.update(
             {

@@ -1,0 +1,15 @@
+# Any registered gymnasium environment, by ID, with the field schema given in config:
+#   python -m symsweep env=gymnasium env.id=Pendulum-v1 env.schema=path/to/schema.yaml
+# `python -m symsweep.schema <env-id>` prints the spaces and a schema skeleton to fill in.
+id: ???
+name: ${.id}
+kwargs: {}              # passed to gymnasium.make
+imports: []             # packages that register the env (e.g. [ale_py])
+max_steps: 200          # horizon of each rollout (the env may end an episode sooner)
+sim:
+  _target_: symsweep.envs.gymnasium_sim.GymnasiumSim
+  id: ${..id}
+  kwargs: ${..kwargs}
+  imports: ${..imports}
+  horizon: ${..max_steps}
+schema: ???             # inline mapping, or the path of a YAML file holding one

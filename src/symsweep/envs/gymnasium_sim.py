@@ -1,0 +1,102 @@
+"""Any registered gymnasium environment as a :class:`BatchedSim`, by ID.
+
+This is what lets a user test their own environment without writing Python: the config names
+the env ID and a field schema over observation and action indices, and the same rollout,
+transform and discriminate stages run on it. The copies are stepped one after another (real
+environments are rarely vectorised); the batch only bounds how many exist at once.
+
+Observation column ``i`` is named ``obs_<i>`` and action column ``j`` ``action_<j>``; the
+schema may refer to them by those names or by index (``obs: [0, 1]``, ``action: [0]``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from symsweep.envs.base import BatchedSim
+from symsweep.errors import SchemaError
+
+
+def make_env(env_id: str, kwargs: dict[str, Any] | None = None, imports: tuple[str, ...] = ()) -> gym.Env:
+    """``gymnasium.make`` with errors that say which ID or package is missing."""
+    for module in imports:
+        try:
+            importlib.import_module(module)
+        except ImportError as e:
+            raise SchemaError(f"env {env_id!r} needs the Python package {module!r}: pip install {module} ({e})") from None
+    try:
+        return gym.make(env_id, **(kwargs or {}))
+    except gym.error.DependencyNotInstalled as e:
+        raise SchemaError(f"env {env_id!r} needs a package that is not installed: {e}") from None
+    except (gym.error.NameNotFound, gym.error.NamespaceNotFound, gym.error.VersionNotFound, gym.error.UnregisteredEnv) as e:
+        hint = ""
+        if "/" in env_id:
+            hint = f"; if it comes from a package, add it to env.imports (e.g. [{env_id.split('/')[0]}])"
+        raise SchemaError(f"env {env_id!r} is not registered with gymnasium ({e}){hint}") from None
+    except ModuleNotFoundError as e:
+        raise SchemaError(f"env {env_id!r} needs the Python package {e.name!r}: pip install {e.name}") from None
+
+
+def flat_size(space: gym.Space) -> int:
+    if isinstance(space, gym.spaces.Box):
+        return int(np.prod(space.shape))
+    if isinstance(space, gym.spaces.Discrete):
+        return 1
+    raise SchemaError(f"symsweep handles Box and Discrete spaces, not {space}")
+
+
+class GymnasiumSim(BatchedSim):
+    #: real environments are objects, not arrays: keep a modest number alive at once
+    max_batch = 256
+
+    def __init__(self, id: str, kwargs: dict[str, Any] | None = None, horizon: int = 200,
+                 imports: tuple[str, ...] | list[str] = ()) -> None:
+        self.env_id, self.kwargs, self.imports = id, dict(kwargs or {}), tuple(imports)
+        probe = make_env(id, self.kwargs, self.imports)
+        self.observation_space, self.action_space = probe.observation_space, probe.action_space
+        probe.close()
+        self.horizon = int(horizon)
+        self.dt = float(getattr(probe.unwrapped, "dt", 1.0) or 1.0)
+        self.state_columns = tuple(f"obs_{i}" for i in range(flat_size(self.observation_space)))
+        self.action_columns = tuple(f"action_{j}" for j in range(flat_size(self.action_space)))
+        if isinstance(self.action_space, gym.spaces.Discrete):
+            self.discrete_actions = int(self.action_space.n)
+            self.action_low = np.zeros(1)
+            self.action_high = np.full(1, self.action_space.n - 1, dtype=float)
+        else:
+            self.discrete_actions = None
+            self.action_low = np.asarray(self.action_space.low, dtype=float).ravel()
+            self.action_high = np.asarray(self.action_space.high, dtype=float).ravel()
+        self._envs: list[gym.Env] = []
+
+    def _pool(self, n: int) -> list[gym.Env]:
+        while len(self._envs) < n:
+            self._envs.append(make_env(self.env_id, self.kwargs, self.imports))
+        return self._envs[:n]
+
+    def reset(self, n: int, rng: np.random.Generator) -> dict:
+        envs = self._pool(n)
+        seeds = rng.integers(0, 2**31 - 1, size=n)
+        obs = np.stack([np.asarray(e.reset(seed=int(s))[0], dtype=np.float64).ravel() for e, s in zip(envs, seeds, strict=True)])
+        return {"envs": envs, "obs": obs, "done": np.zeros(n, dtype=bool)}
+
+    def step(self, state: dict, action: np.ndarray) -> dict:
+        obs, done = state["obs"].copy(), state["done"].copy()
+        for i, env in enumerate(state["envs"]):
+            if done[i]:
+                continue
+            a = int(action[i, 0]) if self.discrete_actions else action[i].reshape(self.action_space.shape).astype(self.action_space.dtype)
+            o, _, terminated, truncated, _ = env.step(a)
+            obs[i] = np.asarray(o, dtype=np.float64).ravel()
+            done[i] = terminated or truncated
+        return {"envs": state["envs"], "obs": obs, "done": done}
+
+    def observe(self, state: dict) -> np.ndarray:
+        return state["obs"]
+
+    def done(self, state: dict) -> np.ndarray:
+        return state["done"]

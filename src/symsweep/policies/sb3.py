@@ -1,0 +1,61 @@
+"""Any stable-baselines3 ``.zip`` as a batched policy, restored with the algorithm's ``load``.
+
+Stochastic SB3 policies sample with torch's global generator, so before every batch the
+policy reseeds torch from the rollout's own rng: the same seed gives the same actions.
+The file's content hash is the policy's fingerprint, so retraining it (a new file) makes new
+rollouts and new cells, and nothing else.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from symsweep.envs.base import BatchedSim
+from symsweep.errors import DataError
+from symsweep.policies.base import Policy
+from symsweep.seeding import file_hash
+
+ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
+
+
+def load_model(path: str | Path, algo: str = "auto"):
+    import stable_baselines3 as sb3
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: no such SB3 policy file; train one or fix policy.agent.path")
+    names = ALGOS if algo == "auto" else (algo.upper(),)
+    errors = []
+    for name in names:
+        cls = getattr(sb3, name, None)
+        if cls is None:
+            raise DataError(f"policy.agent.algo {algo!r} is not a stable-baselines3 algorithm; use one of {', '.join(ALGOS)}")
+        try:
+            return cls.load(path, device="cpu")
+        except Exception as e:  # SB3 raises many types for a zip of another algorithm
+            errors.append(f"{name}: {type(e).__name__}")
+    raise DataError(f"{path}: not a loadable stable-baselines3 policy ({'; '.join(errors)}); set policy.agent.algo")
+
+
+class SB3Policy(Policy):
+    def __init__(self, sim: BatchedSim, path: str, algo: str = "auto", deterministic: bool = False) -> None:
+        super().__init__(sim)
+        self.path = Path(path)
+        self.model = load_model(self.path, algo)
+        self.deterministic = bool(deterministic)
+        want = len(sim.state_columns)
+        got = int(np.prod(self.model.observation_space.shape))
+        if got != want:
+            raise DataError(f"{self.path}: the policy expects observations of size {got}, the env gives {want}")
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        torch.manual_seed(int(rng.integers(0, 2**31 - 1)))
+        shape = (obs.shape[0], *self.model.observation_space.shape)
+        action, _ = self.model.predict(obs.reshape(shape).astype(np.float32), deterministic=self.deterministic)
+        return np.asarray(action, dtype=np.float64).reshape(obs.shape[0], -1)
+
+    def fingerprint(self) -> str:
+        return file_hash(self.path)
