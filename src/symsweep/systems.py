@@ -6,18 +6,29 @@ import glob
 from pathlib import Path
 from typing import Any
 
+from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.envs.base import BatchedSim
-from symsweep.errors import DataError, SchemaError
+from symsweep.errors import DataError, SchemaError, SymsweepError
 from symsweep.policies.base import Policy
 from symsweep.schema import Schema, parse_schema
 from symsweep.seeding import file_hash
 
 
+def _instantiate(cfg: DictConfig, **kwargs: Any) -> Any:
+    """``instantiate``, but a SymsweepError raised inside keeps its own clear message."""
+    try:
+        return instantiate(cfg, **kwargs)
+    except InstantiationException as e:
+        if isinstance(e.__cause__, SymsweepError):
+            raise e.__cause__ from None
+        raise
+
+
 def make_sim(env_cfg: DictConfig) -> BatchedSim:
-    return instantiate(env_cfg.sim)
+    return _instantiate(env_cfg.sim)
 
 
 def make_policy(policy_cfg: DictConfig, sim: BatchedSim) -> Policy:
@@ -26,7 +37,7 @@ def make_policy(policy_cfg: DictConfig, sim: BatchedSim) -> Policy:
             f"policy {policy_cfg.name!r} runs no policy, so it only goes with recorded data (env=parquet); "
             "pick a policy that acts, such as policy=random or policy=sb3"
         )
-    return instantiate(policy_cfg.agent, sim=sim)
+    return _instantiate(policy_cfg.agent, sim=sim)
 
 
 def make_schema(env_cfg: DictConfig) -> Schema:
