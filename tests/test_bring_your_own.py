@@ -138,3 +138,18 @@ def test_schema_help_prints_a_skeleton(workdir):
     assert [f.columns for f in parse_schema(spec["schema"]).fields] == [("obs_0",), ("obs_1",), ("action_0",)]
     missing = run_cli(["-m", "symsweep.schema", "NoSuchEnv-v0"], workdir)
     assert missing.returncode == 2 and "not registered" in missing.stderr
+
+
+def test_discrete_env_with_variable_lengths(workdir):
+    """CartPole: discrete actions permuted under reflection, episodes of different lengths."""
+    r = run_cli(["-m", "symsweep", "env=cartpole", "transform=identity,reflect_x", "experiment_name=cartpole",
+                 *TINY, "-m"], workdir)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    table = read_table(workdir / "outputs/cartpole/table.csv")
+    assert {t for (_, _, t) in table} == {"identity", "reflect_x"}
+    from symsweep.store import read_trajectories
+
+    (rollout,) = (workdir / "data/rollouts/cartpole/random").glob("*.parquet")
+    trajs = read_trajectories(rollout, ["obs_0", "action_0"])
+    assert len(set(trajs.lengths.tolist())) > 1
+    assert set(np.unique(trajs.columns["action_0"])) == {0.0, 1.0}

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symsweep.errors import TransformError
+from symsweep.errors import SchemaError, TransformError
 from symsweep.schema import parse_schema, wrap_angle
 from symsweep.transforms import parse_transform
 
@@ -551,3 +551,31 @@ def test_rotations_about_x_fit_a_3d_frame_without_angles():
         parse_transform(spec, S3N)
     for spec in ("c2_x", "c2_y", "rotate", "rotate_z", "c4_z", "reflect_z", "translate_z"):
         parse_transform(spec, S3)
+
+
+def test_discrete_actions_follow_their_permutations():
+    spec = {
+        "frame": {"dim": "1d", "axes": ["x"], "bounds": {"x": [-1.0, 1.0]}, "anchor": "pos"},
+        "fields": {
+            "pos": {"kind": "point", "columns": ["p"]},
+            "push": {"kind": "discrete", "columns": ["a"], "permutations": {"reflect_x": [2, 1, 0]}},
+        },
+    }
+    schema = parse_schema(spec)
+    assert parse_schema(schema.to_dict()) == schema
+    cols = {"p": np.array([0.1, 0.2, 0.3], dtype=np.float32), "a": np.array([0, 1, 2], dtype=np.float32)}
+    rows = np.arange(3)
+    t = parse_transform("reflect_x", schema)
+    R, b = t.sample(3, np.random.default_rng(0), np.zeros((3, 1)))
+    np.testing.assert_array_equal(t.apply(cols, R, b, rows)["a"], [2, 1, 0])
+    twice = parse_transform("reflect_x+reflect_x", schema)
+    R, b = twice.sample(3, np.random.default_rng(0), np.zeros((3, 1)))
+    np.testing.assert_array_equal(twice.apply(cols, R, b, rows)["a"], [0, 1, 2])
+    shift = parse_transform("translate_x", schema)
+    R, b = shift.sample(3, np.random.default_rng(0), cols["p"][:, None].astype(float))
+    np.testing.assert_array_equal(shift.apply(cols, R, b, rows)["a"], [0, 1, 2])
+    with pytest.raises(TransformError, match="no permutation for 'reflect_x'"):
+        parse_transform("reflect_x", parse_schema({**spec, "fields": {**spec["fields"], "push": {"kind": "discrete", "columns": ["a"]}}}))
+    bad = {**spec, "fields": {**spec["fields"], "push": {"kind": "discrete", "columns": ["a"], "permutations": {"reflect_x": [0, 0, 1]}}}}
+    with pytest.raises(SchemaError, match="permutation of 0..2"):
+        parse_schema(bad)

@@ -24,7 +24,7 @@ import numpy as np
 
 from symsweep.errors import SchemaError
 
-KINDS = ("point", "vector", "axial", "angle", "relative_angle", "angular_rate", "scalar")
+KINDS = ("point", "vector", "axial", "angle", "relative_angle", "angular_rate", "scalar", "discrete")
 
 #: Kinds whose value is an angle (wrapped, optionally stored as a (cos, sin) pair).
 ANGLE_KINDS = ("angle", "relative_angle")
@@ -89,6 +89,8 @@ class Field:
     about: str | None = None
     encoding: str = "scalar"
     feed: bool = True
+    #: discrete fields only: transform token (``reflect_x``, ``c2``) -> permutation of the values
+    permutations: dict[str, tuple[int, ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,8 @@ class Schema:
                 d["encoding"] = f.encoding
             if not f.feed:
                 d["feed"] = False
+            if f.permutations:
+                d["permutations"] = {k: list(v) for k, v in f.permutations.items()}
             fields[f.name] = d
         return {"frame": frame, "fields": fields}
 
@@ -169,8 +173,8 @@ class Schema:
         def unstack(arr):
             return {c: arr[..., i].astype(np.float32) for i, c in enumerate(f.columns)}
 
-        if f.kind == "scalar":
-            return {}
+        if f.kind in ("scalar", "discrete"):
+            return {}  # discrete values are permuted per token, by Transform.apply
         if f.kind in ("point", "vector", "axial"):
             if f.kind == "point":
                 o = self.frame.origin_vector
@@ -358,14 +362,34 @@ def parse_schema(spec: Mapping[str, Any], where: str = "schema") -> Schema:
             if c in seen:
                 raise SchemaError(f"{loc} uses column {c!r}, which field {seen[c]!r} already uses")
             seen[c] = name
+        perms = _parse_permutations(loc, kind, fs.get("permutations"))
         fields.append(
-            Field(name=name, kind=kind, columns=cols, about=about, encoding=encoding, feed=bool(fs.get("feed", True)))
+            Field(name=name, kind=kind, columns=cols, about=about, encoding=encoding,
+                  feed=bool(fs.get("feed", True)), permutations=perms)
         )
     if frame.anchor is not None:
         anchors = [f for f in fields if f.name == frame.anchor]
         if not anchors or anchors[0].kind != "point":
             raise SchemaError(f"{where}.frame.anchor {frame.anchor!r} must name a point field")
     return Schema(frame=frame, fields=tuple(fields))
+
+
+def _parse_permutations(loc: str, kind: str, spec: Any) -> dict[str, tuple[int, ...]]:
+    """For a discrete field, e.g. ``{reflect_x: [2, 1, 0]}``: action i becomes action perm[i]."""
+    if spec is None:
+        return {}
+    if kind != "discrete":
+        raise SchemaError(f"{loc}.permutations is only for discrete fields")
+    perms, sizes = {}, set()
+    for token, perm in dict(spec).items():
+        perm = tuple(perm)
+        if sorted(perm) != list(range(len(perm))):
+            raise SchemaError(f"{loc}.permutations.{token} must be a permutation of 0..{len(perm) - 1}, got {list(perm)}")
+        perms[str(token)] = perm
+        sizes.add(len(perm))
+    if len(sizes) > 1:
+        raise SchemaError(f"{loc}.permutations must all have the same length, got lengths {sorted(sizes)}")
+    return perms
 
 
 def _check_arity(loc: str, kind: str, cols: tuple[str, ...], encoding: str, frame: Frame) -> None:
@@ -386,8 +410,8 @@ def _check_arity(loc: str, kind: str, cols: tuple[str, ...], encoding: str, fram
         want = 2 if encoding == "cossin" else 1
         if n != want:
             raise SchemaError(f"{loc} is an {kind} with {encoding} encoding, so it needs {want} column(s), got {n}")
-    elif kind == "angular_rate" and n != 1:
-        raise SchemaError(f"{loc} is an angular_rate, so it needs 1 column, got {n}")
+    elif kind in ("angular_rate", "discrete") and n != 1:
+        raise SchemaError(f"{loc} is {kind}, so it needs 1 column, got {n}")
 
 
 if __name__ == "__main__":

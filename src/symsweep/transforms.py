@@ -64,6 +64,7 @@ class Token:
     op: str
     axis: int | None = None
     order: int | None = None
+    name: str = ""
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,25 @@ class Transform:
     def is_random(self) -> bool:
         """Whether each trajectory gets its own element (general rotation, translation)."""
         return any((t.op == "rotate" and t.order is None) or t.op == "translate" for t in self.tokens)
+
+    def apply(self, columns, R: np.ndarray, b: np.ndarray, row_traj: np.ndarray, fields=None) -> dict[str, np.ndarray]:
+        """Act on flat per-row columns with the sampled elements, discrete fields included."""
+        out = self.schema.apply(columns, R, b, row_traj, fields)
+        for f in self.schema.fields if fields is None else fields:
+            if f.kind != "discrete":
+                continue
+            col = f.columns[0]
+            values = np.asarray(columns[col]).astype(np.int64)
+            size = len(next(iter(f.permutations.values()))) if f.permutations else 0
+            for tok in self.tokens:
+                if tok.op in ("reflect", "rotate"):
+                    if values.size and (values.min() < 0 or values.max() >= size):
+                        raise TransformError(
+                            f"field {f.name!r} has value {int(values.max())}, but its permutations cover 0..{size - 1}"
+                        )
+                    values = np.asarray(f.permutations[tok.name])[values]
+            out[col] = values.astype(np.float32)
+        return out
 
     def sample(self, n: int, rng: np.random.Generator, anchor0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Draw ``n`` elements ``(R[n,d,d], b[n,d])``, one per trajectory.
@@ -159,16 +179,16 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
             )
         ident, order, c_axis, r_axis, refl_axis, trans_axis = m.groups()
         if ident:
-            tokens.append(Token("identity"))
+            tokens.append(Token("identity", name=part))
         elif order is not None:
             n = int(order)
             if n < 1:
                 raise TransformError(f"{part!r}: a Cn rotation needs n >= 1")
-            tokens.append(Token("rotate", _rotation_axis(part, c_axis, frame), n))
+            tokens.append(Token("rotate", _rotation_axis(part, c_axis, frame), n, name=part))
         elif part.startswith("rotate"):
-            tokens.append(Token("rotate", _rotation_axis(part, r_axis, frame)))
+            tokens.append(Token("rotate", _rotation_axis(part, r_axis, frame), name=part))
         elif refl_axis is not None:
-            tokens.append(Token("reflect", _in_frame(part, refl_axis, frame)))
+            tokens.append(Token("reflect", _in_frame(part, refl_axis, frame), name=part))
         else:
             axis = _in_frame(part, trans_axis, frame)
             name = frame.axes[axis]
@@ -180,7 +200,14 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
                 raise TransformError(
                     f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
                 )
-            tokens.append(Token("translate", axis))
+            tokens.append(Token("translate", axis, name=part))
+    for f in schema.fields:
+        for tok in tokens:
+            if f.kind == "discrete" and tok.op in ("reflect", "rotate") and tok.name not in f.permutations:
+                raise TransformError(
+                    f"transform {spec!r} does not fit the frame: discrete field {f.name!r} has no permutation for "
+                    f"{tok.name!r}; add schema.fields.{f.name}.permutations.{tok.name}: [...]"
+                )
     transform = Transform(spec=spec, tokens=tuple(tokens), schema=schema)
     # Probe with sampled elements: catches e.g. rotate_x acting on a yaw measured about z.
     probe_rng = np.random.default_rng(0)

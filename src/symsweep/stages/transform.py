@@ -83,7 +83,7 @@ def label_and_transform(
         anchor0 = sub.initial(anchor_cols) if anchor_cols else None
         R, b = transform.sample(sub.n_traj, rng_for(seed, "transform", transform.spec), anchor0)
         fields = tuple(f for f in schema.fields if f.feed or f.name == schema.frame.anchor)
-        moved = schema.apply(sub.columns, R, b, sub.row_traj, fields)
+        moved = transform.apply(sub.columns, R, b, sub.row_traj, fields)
         rows = chosen[trajs.row_traj]
         for c in keep:
             cols[c][rows] = moved[c]
