@@ -13,7 +13,7 @@ experiment_name: default
 seed: 0
 
 data:
-  n_traj: 2000            # trajectories per (env, policy, seed); half are transformed
+  n_traj: 5000            # per (env, policy, seed); half transformed; 2,000 land in the test split
   splits: {train: 0.5, val: 0.1, test: 0.4}
   rollout_batch: 4096     # simulator batch size
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from symsweep.errors import DataError
 from symsweep.plots import learning_curve
 from symsweep.progress import progress_bar
 from symsweep.schema import Schema
@@ -74,10 +75,7 @@ def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list
         summaries.append(done)
         verdict = done.verdict
     else:
-        rollout_file, rollout_key = ensure_rollout(cfg)
-        labelled_file, labelled_key = ensure_labelled(cfg, rollout_file, rollout_key, schema, transform)
-        data = read_labelled(labelled_file, schema)
-        params = {"rollout_file": rollout_file, "data_hash": rollout_key, "labelled_hash": labelled_key}
+        data, params = _labelled(cfg, schema, transform)
         result = _record(tracker, cfg, experiment_id, parent_id, key, transform.spec, data, schema, params)
         verdict = result.verdict
         summaries.append(CellSummary(cell_name(cfg), verdict, result.test.accuracy, "ran"))
@@ -93,9 +91,16 @@ def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list
             summaries.append(mdone)
             return summaries
         if data is None:
-            rollout_file, rollout_key = ensure_rollout(cfg)
-            data = read_labelled(ensure_labelled(cfg, rollout_file, rollout_key, schema, transform)[0], schema)
-        matched = matched_subset(data, schema, list(plain(support)), int(cfg.seed))
+            data, _ = _labelled(cfg, schema, transform)
+        try:
+            matched = matched_subset(data, schema, list(plain(support)), int(cfg.seed))
+        except DataError as e:
+            # Too little overlap to test: say so in the table rather than drop the row.
+            log.error("%s: %s", cell_name(cfg, MATCHED), e)
+            tracker.record_failure(experiment_id, parent_id, cell_name(cfg, MATCHED),
+                                   cell_tags(cfg, mkey, transform.spec + MATCHED), e)
+            summaries.append(CellSummary(cell_name(cfg, MATCHED), "failed", None, "ran"))
+            return summaries
         log.info("%s: matched initial states keep %d of %d trajectories", cell_name(cfg), matched.trajs.n_traj, data.trajs.n_traj)
         mres = _record(
             tracker, cfg, experiment_id, parent_id, mkey, transform.spec + MATCHED, matched, schema,
@@ -103,6 +108,14 @@ def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list
         )
         summaries.append(CellSummary(cell_name(cfg, MATCHED), mres.verdict, mres.test.accuracy, "ran"))
     return summaries
+
+
+def _labelled(cfg: DictConfig, schema: Schema, transform: Transform) -> tuple[Labelled, dict]:
+    """The cell's labelled dataset (made, with its rollout, if missing) and its provenance."""
+    rollout_file, rollout_key = ensure_rollout(cfg)
+    labelled_file, labelled_key = ensure_labelled(cfg, rollout_file, rollout_key, schema, transform)
+    params = {"rollout_file": rollout_file, "data_hash": rollout_key, "labelled_hash": labelled_key}
+    return read_labelled(labelled_file, schema), params
 
 
 def cell_tags(cfg: DictConfig, key: str, transform_name: str | None = None) -> dict[str, str]:

@@ -117,7 +117,7 @@ class Tracker:
             [exp.experiment_id],
             filter_string=f"tags.`{ROLE}` = 'sweep'",
             order_by=["attributes.start_time DESC"],
-            max_results=50,
+            max_results=1,
         )
         return runs[0].info.run_id if runs else None
 

@@ -32,7 +32,7 @@ from symsweep.discriminator import (
     count_correct,
     train,
 )
-from symsweep.errors import SchemaError
+from symsweep.errors import DataError, SchemaError
 from symsweep.features import padded_features
 from symsweep.schema import Schema
 from symsweep.seeding import derive_seed, rng_for
@@ -144,6 +144,12 @@ def matched_subset(data: Labelled, schema: Schema, support: Sequence[Any], seed:
     for s in (TRAIN, VAL, TEST):
         idx = [np.flatnonzero(keep & (data.split == s) & (data.label == lab)) for lab in (0, 1)]
         n = min(len(idx[0]), len(idx[1]))
+        if n < 2:
+            raise DataError(
+                f"matched initial states leave {n} trajectories per class in the {('train', 'validation', 'test')[s]} "
+                f"split: the original and transformed starts barely overlap inside init_support. "
+                "Use more trajectories (data.n_traj) or a wider init_support."
+            )
         for group in idx:
             if len(group) > n:
                 keep[rng.choice(group, size=len(group) - n, replace=False)] = False
