@@ -153,3 +153,13 @@ def test_discrete_env_with_variable_lengths(workdir):
     trajs = read_trajectories(rollout, ["obs_0", "action_0"])
     assert len(set(trajs.lengths.tolist())) > 1
     assert set(np.unique(trajs.columns["action_0"])) == {0.0, 1.0}
+
+
+def test_missing_env_package_is_named():
+    from symsweep.envs.gymnasium_sim import GymnasiumSim
+    from symsweep.errors import SchemaError
+
+    with pytest.raises(SchemaError, match=r"needs the Python package 'no_such_envs_pkg': pip install no_such_envs_pkg"):
+        GymnasiumSim(id="no_such_envs_pkg/Thing-v0", imports=["no_such_envs_pkg"])
+    with pytest.raises(SchemaError, match=r"not registered.*env.imports"):
+        GymnasiumSim(id="no_such_envs_pkg/Thing-v0")
