@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pyarrow as pa
@@ -297,3 +298,18 @@ def test_failed_write_trajectories_leaves_no_file(tmp_path):
     with pytest.raises(TypeError):
         write_trajectories(tmp_path / "x.parquet", bad)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_path_removes_temporaries_of_dead_writers(tmp_path):
+    from symsweep.store import atomic_path
+
+    target = tmp_path / "x.parquet"
+    orphan = tmp_path / ".x.parquet.999999999.tmp"  # no such pid
+    live = tmp_path / f".x.parquet.{os.getppid()}.tmp"  # a live process's write in progress
+    orphan.write_text("half")
+    live.write_text("busy")
+    with atomic_path(target) as tmp:
+        tmp.write_text("whole")
+    assert target.read_text() == "whole"
+    assert not orphan.exists()
+    assert live.exists()
