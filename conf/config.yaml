@@ -16,6 +16,7 @@ data:
   n_traj: 5000            # per (env, policy, seed); half transformed; 2,000 land in the test split
   splits: {train: 0.5, val: 0.1, test: 0.4}
   rollout_batch: 4096     # simulator batch size
+  stride: 1               # record every k-th step (the simulator still runs every step)
 
 verdict:
   margin: 0.05            # equivalence margin eps: symmetric if the CI lies in 0.5 +- eps

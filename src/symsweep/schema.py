@@ -108,6 +108,11 @@ class Schema:
         return tuple(f for f in self.fields if f.feed)
 
     @property
+    def acted_fields(self) -> tuple[Field, ...]:
+        """The fields a labelled dataset transforms: the fed ones, plus the translation anchor."""
+        return tuple(f for f in self.fields if f.feed or f.name == self.frame.anchor)
+
+    @property
     def fed_columns(self) -> list[str]:
         return [c for f in self.fed_fields for c in f.columns]
 
@@ -245,9 +250,11 @@ class Schema:
         """Why elements ``R`` cannot act on this schema, or None if they can.
 
         An angle measured about an axis is only meaningful if the element maps that axis to
-        itself (up to sign); turning a yaw about z by a rotation about x has no answer.
+        itself (up to sign); turning a yaw about z by a rotation about x has no answer. Only
+        the fields a dataset is transformed on count: an unfed command field does not block a
+        transform of the fed ones.
         """
-        for f in self.fields:
+        for f in self.acted_fields:
             if f.kind not in ("angle", "relative_angle", "angular_rate"):
                 continue
             k = self._normal_index(f)

@@ -201,7 +201,7 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
                     f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
                 )
             tokens.append(Token("translate", axis, name=part))
-    for f in schema.fields:
+    for f in schema.acted_fields:
         for tok in tokens:
             if f.kind == "discrete" and tok.op in ("reflect", "rotate") and tok.name not in f.permutations:
                 raise TransformError(

@@ -1,7 +1,7 @@
 """Simulators, and their gymnasium registrations.
 
-Importing this package registers ``symsweep/Billiard-v0`` with gymnasium, so
-``gymnasium.make("symsweep/Billiard-v0")`` works after ``import symsweep.envs``.
+Importing this package registers ``symsweep/Billiard-v0`` and ``symsweep/UAVWind-v0`` with
+gymnasium, so ``gymnasium.make("symsweep/UAVWind-v0")`` works after ``import symsweep.envs``.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -11,9 +11,10 @@ from symsweep.envs.billiard import BilliardSim
 
 __all__ = ["BatchedSim", "BilliardSim"]
 
-if "symsweep/Billiard-v0" not in registry:
-    register(
-        id="symsweep/Billiard-v0",
-        entry_point="symsweep.envs.gym_wrapper:SimEnv",
-        kwargs={"sim": "symsweep.envs.billiard:BilliardSim"},
-    )
+_SIMS = {
+    "symsweep/Billiard-v0": "symsweep.envs.billiard:BilliardSim",
+    "symsweep/UAVWind-v0": "symsweep.envs.uav_wind:UAVWindSim",
+}
+for _id, _sim in _SIMS.items():
+    if _id not in registry:
+        register(id=_id, entry_point="symsweep.envs.gym_wrapper:SimEnv", kwargs={"sim": _sim})

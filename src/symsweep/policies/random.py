@@ -13,9 +13,12 @@ from symsweep.policies.base import Policy
 
 
 class GaussianPolicy(Policy):
-    def __init__(self, sim: BatchedSim, std: float = 1.0) -> None:
+    def __init__(self, sim: BatchedSim, std: float | list[float] = 1.0) -> None:
+        """``std`` is one scale for every action, or one per action (equal within a symmetry's plane)."""
         super().__init__(sim)
-        self.std = float(std)
+        self.std = np.asarray(std, dtype=float)
+        if self.std.ndim and self.std.shape != (len(sim.action_columns),):
+            raise ValueError(f"std has {self.std.size} entries but the simulator has {len(sim.action_columns)} actions")
 
     def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         n = obs.shape[0]

@@ -118,7 +118,11 @@ def run_tests(
 
 
 def in_support(data: Labelled, schema: Schema, support: Sequence[Any]) -> np.ndarray:
-    """Per trajectory: does its start satisfy every ``init_support`` condition?"""
+    """Per trajectory: does its start satisfy every ``init_support`` condition?
+
+    A condition is ``{field, disc: r}`` (radius about the origin in the ``axes`` plane, by
+    default the first two axes) or ``{field, box: {axis: [low, high]}}``.
+    """
     keep = np.ones(data.trajs.n_traj, dtype=bool)
     for i, cond in enumerate(support):
         where = f"env.init_support[{i}]"
@@ -127,7 +131,8 @@ def in_support(data: Labelled, schema: Schema, support: Sequence[Any]) -> np.nda
         f = schema.field(cond["field"])
         start = data.trajs.initial(list(f.columns))
         if "disc" in cond:
-            keep &= np.linalg.norm(start, axis=1) <= float(cond["disc"])
+            axes = [schema.frame.axis_index(a) for a in cond.get("axes", schema.frame.axes[:2])]
+            keep &= np.linalg.norm(start[:, axes], axis=1) <= float(cond["disc"])
         elif "box" in cond:
             for axis, (lo, hi) in cond["box"].items():
                 j = schema.frame.axis_index(axis)

@@ -35,11 +35,15 @@ from symsweep.trajectories import Trajectories
 log = logging.getLogger(__name__)
 
 
-def simulate(sim: BatchedSim, policy: Policy, n_traj: int, rng: np.random.Generator, batch: int = 4096) -> Trajectories:
+def simulate(
+    sim: BatchedSim, policy: Policy, n_traj: int, rng: np.random.Generator, batch: int = 4096, stride: int = 1
+) -> Trajectories:
     """Run ``n_traj`` episodes in batches; rows for each trajectory are contiguous.
 
     Episodes that terminate early simply stop contributing rows, so trajectories may have
-    different lengths.
+    different lengths. ``stride`` keeps every k-th step: the simulator and the policy still run
+    at full rate, but long episodes (the UAV's 600 control steps) reach the discriminator at a
+    length it can train on.
     """
     cols = sim.state_columns + sim.action_columns
     batch = min(batch, sim.max_batch or batch)
@@ -61,6 +65,7 @@ def simulate(sim: BatchedSim, policy: Policy, n_traj: int, rng: np.random.Genera
                 alive[:, t] = live
                 state = sim.step(state, act)
                 live = live & ~sim.done(state)
+            alive[:, np.arange(sim.horizon) % stride != 0] = False
             parts.append(rows[alive])
             ids.append(np.repeat(np.arange(start, start + n), alive.sum(axis=1)))
             steps.append(np.nonzero(alive)[1])
@@ -80,6 +85,7 @@ def rollout_key(cfg: DictConfig, policy: Policy) -> str:
             "policy": plain(cfg.policy.agent),
             "policy_fingerprint": policy.fingerprint(),
             "n_traj": int(cfg.data.n_traj),
+            "stride": int(cfg.data.get("stride", 1)),
             "seed": int(cfg.seed),
         }
     )
@@ -108,7 +114,8 @@ def ensure_rollout(cfg: DictConfig) -> tuple[Path, str]:
         if path.exists():
             log.info("rollout cached: %s", path)
             return path, key
-        trajs = simulate(sim, policy, int(cfg.data.n_traj), rng_for(cfg.seed, "rollout"), int(cfg.data.rollout_batch))
+        trajs = simulate(sim, policy, int(cfg.data.n_traj), rng_for(cfg.seed, "rollout"), int(cfg.data.rollout_batch),
+                         int(cfg.data.get("stride", 1)))
         trajs.meta = {
             "kind": "rollout",
             "env": cfg.env.name,

@@ -82,8 +82,7 @@ def label_and_transform(
         sub = Trajectories(trajs.traj_id, trajs.t, cols).select(chosen)
         anchor0 = sub.initial(anchor_cols) if anchor_cols else None
         R, b = transform.sample(sub.n_traj, rng_for(seed, "transform", transform.spec), anchor0)
-        fields = tuple(f for f in schema.fields if f.feed or f.name == schema.frame.anchor)
-        moved = transform.apply(sub.columns, R, b, sub.row_traj, fields)
+        moved = transform.apply(sub.columns, R, b, sub.row_traj, schema.acted_fields)
         rows = chosen[trajs.row_traj]
         for c in keep:
             cols[c][rows] = moved[c]

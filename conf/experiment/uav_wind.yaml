@@ -1,0 +1,22 @@
+# @package _global_
+# The paper's Table 2 rows on the UAV in wind, plus the identity control.
+#   python -m symsweep +experiment=uav_wind -m
+# The trained `rl` policy is not built yet (issue 4); this sweeps the random policy.
+defaults:
+  - override /env: uav_wind
+  - override /policy: random_uav
+  - override /hydra/launcher: joblib
+
+experiment_name: uav_wind
+data:
+  n_traj: 5000
+  stride: 10              # the vehicle is simulated at 10 Hz and recorded at 1 Hz
+
+hydra:
+  launcher:
+    n_jobs: 2
+  sweeper:
+    params:
+      env: uav_wind
+      policy: random_uav
+      transform: identity,rotate_x,rotate_y,rotate_z,reflect_x,reflect_y,reflect_z,translate_x,translate_y,translate_z
