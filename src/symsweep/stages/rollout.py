@@ -55,20 +55,26 @@ def simulate(
         for start in range(0, n_traj, batch):
             n = min(batch, n_traj - start)
             state = sim.reset(n, rng)
-            rows = np.zeros((n, sim.horizon, len(cols)), dtype=np.float32)
-            alive = np.ones((n, sim.horizon), dtype=bool)
+            # Time-major buffers: each step writes one contiguous block.
+            rows = np.empty((sim.horizon, n, len(cols)), dtype=np.float32)
+            alive = np.zeros((sim.horizon, n), dtype=bool)
             live = np.ones(n, dtype=bool)
+            n_obs = len(sim.state_columns)
             for t in range(sim.horizon):
                 obs = sim.observe(state)
                 act = policy.act(obs, rng)
-                rows[:, t] = np.concatenate([obs, act], axis=1)
-                alive[:, t] = live
+                rows[t, :, :n_obs] = obs
+                rows[t, :, n_obs:] = act
+                alive[t] = live
                 state = sim.step(state, act)
                 live = live & ~sim.done(state)
-            alive[:, np.arange(sim.horizon) % stride != 0] = False
-            parts.append(rows[alive])
-            ids.append(np.repeat(np.arange(start, start + n), alive.sum(axis=1)))
-            steps.append(np.nonzero(alive)[1])
+                if not live.any():
+                    break
+            alive[np.arange(sim.horizon) % stride != 0] = False
+            keep = alive.T  # trajectory-major, so each trajectory's rows come out contiguous
+            parts.append(rows.transpose(1, 0, 2)[keep])
+            ids.append(np.repeat(np.arange(start, start + n), keep.sum(axis=1)))
+            steps.append(np.nonzero(keep)[1])
             bar.update(task, advance=n)
     flat = np.concatenate(parts)
     return Trajectories(
