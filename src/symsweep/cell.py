@@ -95,11 +95,12 @@ def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list
         try:
             matched = matched_subset(data, schema, list(plain(support)), int(cfg.seed))
         except DataError as e:
-            # Too little overlap to test: say so in the table rather than drop the row.
-            log.error("%s: %s", cell_name(cfg, MATCHED), e)
-            tracker.record_failure(experiment_id, parent_id, cell_name(cfg, MATCHED),
-                                   cell_tags(cfg, mkey, transform.spec + MATCHED), e)
-            summaries.append(CellSummary(cell_name(cfg, MATCHED), "failed", None, "ran"))
+            # Not a failure of the run: the transform moves starts where no original start is.
+            log.warning("%s: no matched test is possible: %s", cell_name(cfg, MATCHED), e)
+            return summaries
+        if matched.trajs.n_traj == data.trajs.n_traj:
+            log.warning("%s: every start already lies in init_support, so the confound is in fields it does not "
+                        "cover; a matched test would repeat the raw one", cell_name(cfg, MATCHED))
             return summaries
         log.info("%s: matched initial states keep %d of %d trajectories", cell_name(cfg), matched.trajs.n_traj, data.trajs.n_traj)
         mres = _record(

@@ -1,0 +1,49 @@
+"""The report's collation, on real MLflow runs in a scratch sqlite store."""
+
+from __future__ import annotations
+
+import pytest
+
+from symsweep.stages.report import CONTRACT, collate, to_csv, to_latex, to_markdown
+from symsweep.tracking import Tracker
+
+
+@pytest.fixture
+def tracker(tmp_path):
+    return Tracker(f"sqlite:///{tmp_path}/mlflow.db")
+
+
+def _cell(tracker, exp, parent, transform, seed, correct, n, verdict, status="FINISHED"):
+    tags = {"symsweep.cell_key": f"{transform}-{seed}", "symsweep.env": "billiard", "symsweep.policy": "random",
+            "symsweep.transform": transform, "symsweep.seed": str(seed)}
+    with tracker.cell_run(exp, parent, f"billiard/random/{transform}/seed{seed}", tags) as run:
+        run.log(params={"verdict.margin": 0.05, "verdict.alpha": 0.01, "verdict.confidence": 0.95},
+                metrics={"test_accuracy": correct / n, "n_test": n, "init_accuracy": 0.5},
+                tags={"symsweep.verdict": verdict})
+        if status == "FAILED":
+            raise RuntimeError("diverged")
+
+
+def test_seeds_pool_into_one_binomial_row_and_failures_are_marked(tracker):
+    exp = tracker.ensure_experiment("rep")
+    parent = tracker.open_parent(exp, "k", "sweep rep", {})
+    # Three seeds of a symmetric cell: each alone is too small to be "symmetric", pooled it is.
+    for seed, correct in enumerate((410, 395, 402)):
+        _cell(tracker, exp, parent, "c4", seed, correct, 800, "inconclusive")
+    _cell(tracker, exp, parent, "c3", 0, 760, 800, "asymmetric")
+    with pytest.raises(RuntimeError):
+        _cell(tracker, exp, parent, "c8", 0, 1, 2, "failed", status="FAILED")
+    rows = {r.transform: r for r in collate(tracker, parent)}
+    c4 = rows["c4"]
+    assert c4.n_test == 2400 and c4.n_seeds == 3
+    assert c4.accuracy == pytest.approx(1207 / 2400)
+    assert c4.verdict == "symmetric"  # pooled interval [0.483, 0.523] lies in 0.5 +- 0.05
+    assert 0 < c4.accuracy_std < 0.02
+    assert rows["c3"].verdict == "asymmetric"
+    assert rows["c8"].verdict == "failed" and "diverged" in rows["c8"].error
+    assert [r.transform for r in collate(tracker, parent)] == ["c3", "c4", "c8"]  # paper order
+    csv_text = to_csv(list(rows.values()))
+    assert csv_text.splitlines()[0].startswith(",".join(CONTRACT))
+    md, tex = to_markdown(list(rows.values())), to_latex(list(rows.values()))
+    assert "**50.3±0.8**" in md and "✗" in md
+    assert "\\textbf{50.3$\\pm$0.8}" in tex
