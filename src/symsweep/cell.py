@@ -196,6 +196,7 @@ def _record(
         if i is not None:
             metrics.update(init_accuracy=i.accuracy, init_ci_low=i.ci_low, init_ci_high=i.ci_high, init_p_value=i.p_value)
             tags_out["symsweep.init_verdict"] = i.verdict
+            tags_out["symsweep.init_field"] = result.init_field
         run.log(metrics=metrics, tags=tags_out,
                 steps={"train_loss": h.train_loss, "val_loss": h.val_loss, "val_accuracy": h.val_accuracy})
         with tempfile.TemporaryDirectory() as tmp:
@@ -203,7 +204,7 @@ def _record(
             cfg_file.write_text(OmegaConf.to_yaml(cfg, resolve=True))
             run.artifact(cfg_file)
             run.artifact(learning_curve(h, name, Path(tmp) / "learning_curve.png"))
-    init_txt = f", initial states {i.accuracy:.1%} ({i.verdict})" if i is not None else ""
+    init_txt = f", initial states {i.accuracy:.1%} on {result.init_field} ({i.verdict})" if i is not None else ""
     log.info("%s: %s, accuracy %.1f%% [%.1f, %.1f], p=%.2g, n_test=%d%s", name, result.verdict.upper(),
              100 * t.accuracy, 100 * t.ci_low, 100 * t.ci_high, t.p_value, t.n, init_txt)
     return result

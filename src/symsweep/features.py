@@ -23,6 +23,16 @@ def feature_names(schema: Schema) -> list[str]:
     return names
 
 
+def feature_groups(schema: Schema) -> list[tuple[str, list[int]]]:
+    """Each fed field's feature indices, in :func:`feature_names` order."""
+    groups, start = [], 0
+    for f in schema.fed_fields:
+        width = 2 if f.kind in ANGLE_KINDS and f.encoding == "scalar" else len(f.columns)
+        groups.append((f.name, list(range(start, start + width))))
+        start += width
+    return groups
+
+
 def feature_columns(trajs: Trajectories, schema: Schema) -> dict[str, np.ndarray]:
     cols = {}
     for f in schema.fed_fields:

@@ -5,7 +5,9 @@ Two tests run on the same splits:
 * the **trajectory test**: the GRU on whole trajectories, which is the symmetry test;
 * the **initial-state control**: the same test on the first step alone. The method is only a
   test of the dynamics when the transform leaves the initial distribution unchanged; if the
-  control can tell the starts apart, the verdict is ``confounded``.
+  control can tell the starts apart, the verdict is ``confounded``. It runs on all fed fields
+  together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
+  start position under a translation) is easily lost among many unrelated features.
 
 When the control fires and the environment declares the support of its initial states
 (``init_support``), the cell is re-run on a *matched* subset: only trajectories whose start
@@ -18,7 +20,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -33,11 +35,11 @@ from symsweep.discriminator import (
     train,
 )
 from symsweep.errors import DataError, SchemaError
-from symsweep.features import padded_features
+from symsweep.features import feature_groups, padded_features
 from symsweep.schema import Schema
 from symsweep.seeding import derive_seed, rng_for
 from symsweep.stages.transform import TEST, TRAIN, VAL, Labelled
-from symsweep.verdict import ASYMMETRIC, CONFOUNDED, TestResult, decide
+from symsweep.verdict import ASYMMETRIC, CONFOUNDED, INCONCLUSIVE, SYMMETRIC, TestResult, decide
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +53,7 @@ class CellResult:
     init: TestResult | None
     n_train: int
     n_val: int
+    init_field: str = ""  # which start test was most telling ("all" or a field name)
 
     @property
     def verdict(self) -> str:
@@ -103,18 +106,51 @@ def run_tests(
     x, lengths = padded_features(data.trajs, schema)
     disc = disc_config(cfg.discriminator)
     test, hist = classifier_test(x, lengths, data, disc, cfg.verdict, derive_seed(seed, "train"), on_epoch)
-    init = None
+    init, init_field = None, ""
     if cfg.control.initial_state:
-        init, _ = classifier_test(
-            x[:, :1], np.minimum(lengths, 1), data, disc, cfg.verdict, derive_seed(seed, "init-control")
-        )
+        init, init_field = initial_state_control(x, lengths, data, schema, disc, cfg.verdict, seed)
     return CellResult(
         test=test,
         history=hist,
         init=init,
         n_train=int((data.split == TRAIN).sum()),
         n_val=int((data.split == VAL).sum()),
+        init_field=init_field,
     )
+
+
+def initial_state_control(
+    x: np.ndarray,
+    lengths: np.ndarray,
+    data: Labelled,
+    schema: Schema,
+    disc: DiscriminatorConfig,
+    verdict_cfg: DictConfig,
+    seed: int,
+) -> tuple[TestResult, str]:
+    """The two-sample test on first steps: all fed fields, then each alone; Bonferroni over them.
+
+    Returns the most telling test, with its p-value multiplied by the number of tests, and
+    the verdict that implies: asymmetric (so the cell is confounded) only if the corrected
+    p is below alpha; symmetric only if every test's interval lies inside the margin.
+    """
+    first, ones = x[:, :1], np.minimum(lengths, 1)
+    groups = feature_groups(schema)
+    tests = [("all", list(range(x.shape[-1])))] + (groups if len(groups) > 1 else [])
+    results = []
+    for name, idx in tests:
+        res, _ = classifier_test(first[:, :, idx], ones, data, disc, verdict_cfg, derive_seed(seed, "init-control", name))
+        results.append((name, res))
+    name, best = min(results, key=lambda r: r[1].p_value)
+    p = min(1.0, best.p_value * len(results))
+    margin, alpha = float(verdict_cfg.margin), float(verdict_cfg.alpha)
+    if p < alpha and not (0.5 - margin <= best.ci_low and best.ci_high <= 0.5 + margin):
+        verdict = ASYMMETRIC
+    elif all(0.5 - margin <= r.ci_low and r.ci_high <= 0.5 + margin for _, r in results):
+        verdict = SYMMETRIC
+    else:
+        verdict = INCONCLUSIVE
+    return replace(best, p_value=p, verdict=verdict), name
 
 
 def in_support(data: Labelled, schema: Schema, support: Sequence[Any]) -> np.ndarray:
