@@ -34,7 +34,9 @@ def test_dvc_repro_quick(tmp_path):
     (tmp_path / "params.yaml").write_text(
         'experiment: quick\noverrides: "data.n_traj=200 transform=identity,c4 discriminator.max_epochs=3"\n'
     )
-    env = {**os.environ, "CI": "true"}
+    # dvc.yaml's stages call `python`, as a user's activated environment would: put this
+    # interpreter's environment first on PATH, since CI does not activate it.
+    env = {**os.environ, "CI": "true", "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     env.pop("MLFLOW_TRACKING_URI", None)
     run = lambda *a: subprocess.run(a, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)  # noqa: E731
     for cmd in (["git", "init", "-q"], ["git", "add", "-A"]):
