@@ -164,7 +164,7 @@ def _record(
     schema: Schema,
     extra_params: dict,
 ) -> CellResult:
-    name = f"{cfg.env.name}/{cfg.policy.name}/{transform_name}/seed{cfg.seed}"
+    name = cell_name(cfg, transform_name[len(str(cfg.transform.spec)):])
     with tracker.cell_run(experiment_id, parent_id, name, cell_tags(cfg, key, transform_name)) as run:
         run.log(
             params={

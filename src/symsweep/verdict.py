@@ -90,10 +90,15 @@ def _z(confidence: float) -> float:
     return (lo + hi) / 2
 
 
+def inside_margin(lo: float, hi: float, margin: float) -> bool:
+    """Whether an interval lies inside 0.5 +- margin: the positive claim of symmetry."""
+    return 0.5 - margin <= lo and hi <= 0.5 + margin
+
+
 def decide(correct: int, n: int, margin: float = 0.05, alpha: float = 0.01, confidence: float = 0.95) -> TestResult:
     lo, hi = wilson_interval(correct, n, confidence)
     p = binomial_sf(correct, n)
-    if 0.5 - margin <= lo and hi <= 0.5 + margin:
+    if inside_margin(lo, hi, margin):
         verdict = SYMMETRIC
     elif p < alpha:
         verdict = ASYMMETRIC

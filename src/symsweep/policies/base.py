@@ -17,6 +17,3 @@ class Policy(ABC):
     def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Actions (n, n_actions) for observations (n, n_obs)."""
 
-    def fingerprint(self) -> str:
-        """Extra content that identifies the policy beyond its config (a weights file's hash)."""
-        return ""

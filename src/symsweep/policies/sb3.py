@@ -2,8 +2,8 @@
 
 Stochastic SB3 policies sample with torch's global generator, so before every batch the
 policy reseeds torch from the rollout's own rng: the same seed gives the same actions.
-The file's content hash is the policy's fingerprint, so retraining it (a new file) makes new
-rollouts and new cells, and nothing else.
+The file's content hash is part of the rollout and cell keys (``systems.input_fingerprint``),
+so retraining it (a new file) makes new rollouts and new cells, and nothing else.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import torch
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import DataError
 from symsweep.policies.base import Policy
-from symsweep.seeding import file_hash
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
 
@@ -56,6 +55,3 @@ class SB3Policy(Policy):
         shape = (obs.shape[0], *self.model.observation_space.shape)
         action, _ = self.model.predict(obs.reshape(shape).astype(np.float32), deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float64).reshape(obs.shape[0], -1)
-
-    def fingerprint(self) -> str:
-        return file_hash(self.path)

@@ -39,7 +39,15 @@ from symsweep.features import feature_groups, padded_features
 from symsweep.schema import Schema
 from symsweep.seeding import derive_seed, rng_for
 from symsweep.stages.transform import TEST, TRAIN, VAL, Labelled
-from symsweep.verdict import ASYMMETRIC, CONFOUNDED, INCONCLUSIVE, SYMMETRIC, TestResult, decide
+from symsweep.verdict import (
+    ASYMMETRIC,
+    CONFOUNDED,
+    INCONCLUSIVE,
+    SYMMETRIC,
+    TestResult,
+    decide,
+    inside_margin,
+)
 
 log = logging.getLogger(__name__)
 
@@ -144,9 +152,9 @@ def initial_state_control(
     name, best = min(results, key=lambda r: r[1].p_value)
     p = min(1.0, best.p_value * len(results))
     margin, alpha = float(verdict_cfg.margin), float(verdict_cfg.alpha)
-    if p < alpha and not (0.5 - margin <= best.ci_low and best.ci_high <= 0.5 + margin):
+    if p < alpha and not inside_margin(best.ci_low, best.ci_high, margin):
         verdict = ASYMMETRIC
-    elif all(0.5 - margin <= r.ci_low and r.ci_high <= 0.5 + margin for _, r in results):
+    elif all(inside_margin(r.ci_low, r.ci_high, margin) for _, r in results):
         verdict = SYMMETRIC
     else:
         verdict = INCONCLUSIVE

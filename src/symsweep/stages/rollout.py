@@ -1,7 +1,7 @@
 """Stage 1: roll a policy out in a simulator and store the trajectories as Parquet.
 
 The file is named by a hash of everything that determines its contents (the simulator and
-policy configs, the policy's weights, the number of trajectories and the seed), so every job
+policy configs, the content of any policy file, the number of trajectories and the seed), so every job
 of a sweep that needs the same data finds the same file, and a changed policy file makes a
 new one. A file lock makes sure that only one of several concurrent jobs writes it.
 """
@@ -84,12 +84,12 @@ def simulate(
     )
 
 
-def rollout_key(cfg: DictConfig, policy: Policy) -> str:
+def rollout_key(cfg: DictConfig) -> str:
     return content_hash(
         {
             "env": plain(cfg.env.sim),
             "policy": plain(cfg.policy.agent),
-            "policy_fingerprint": policy.fingerprint(),
+            "inputs": input_fingerprint(cfg),
             "n_traj": int(cfg.data.n_traj),
             "stride": int(cfg.data.get("stride", 1)),
             "seed": int(cfg.seed),
@@ -113,13 +113,13 @@ def ensure_rollout(cfg: DictConfig) -> tuple[Path, str]:
         return import_dataset(cfg, schema)
     sim = make_sim(cfg.env)
     check_columns(schema, sim.state_columns + sim.action_columns, f"env {cfg.env.name}")
-    policy = make_policy(cfg.policy, sim)
-    key = rollout_key(cfg, policy)
+    key = rollout_key(cfg)
     path = rollout_path(cfg, key)
     with file_lock(path):
         if path.exists():
             log.info("rollout cached: %s", path)
             return path, key
+        policy = make_policy(cfg.policy, sim)  # only now: loading a policy file can be slow
         trajs = simulate(sim, policy, int(cfg.data.n_traj), rng_for(cfg.seed, "rollout"), int(cfg.data.rollout_batch),
                          int(cfg.data.get("stride", 1)))
         trajs.meta = {
