@@ -8,6 +8,7 @@ physics that produces the data.
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -47,3 +48,43 @@ class BatchedSim(ABC):
     def done(self, state: Any) -> np.ndarray:
         """Per-copy termination flags; by default episodes run to the horizon."""
         return np.zeros(self.observe(state).shape[0], dtype=bool)
+
+    # ------------------------------------------------------------------ the task, for training
+    # Rollouts for the discriminator need none of this; training a policy (stages/train_policy)
+    # and measuring how well it does (symsweep.evaluate) do.
+
+    def reward(self, prev: Any, action: np.ndarray, state: Any) -> np.ndarray:
+        """Per-copy reward (n,) of the transition ``prev --action--> state``.
+
+        ``prev`` is the state before :meth:`step`. A simulator that steps its state in place
+        (PyBullet) must keep in the state whatever the reward needs from before the step.
+        Systems without a task give zero.
+        """
+        return np.zeros(np.asarray(action).shape[0])
+
+    def episode_metrics(self, state: Any) -> dict[str, np.ndarray]:
+        """Per-copy task measures (name -> (n,)) of an episode that ended in ``state``.
+
+        ``symsweep.evaluate`` averages these over episodes: a target-reach rate, a final
+        distance. Systems without a task have none.
+        """
+        return {}
+
+    def reset_some(self, state: Any, idx: np.ndarray, rng: np.random.Generator) -> Any:
+        """``state`` with the copies at ``idx`` replaced by fresh initial states.
+
+        A vectorised training env resets each copy when its own episode ends. The default
+        serves any dataclass whose array fields all have the batch as first axis; a simulator
+        with another kind of state overrides it.
+        """
+        idx = np.asarray(idx)
+        if idx.size == 0:
+            return state
+        fresh = self.reset(idx.size, rng)
+        updates = {}
+        for f in dataclasses.fields(state):
+            old = getattr(state, f.name)
+            new = np.array(old, copy=True)
+            new[idx] = getattr(fresh, f.name)
+            updates[f.name] = new
+        return dataclasses.replace(state, **updates)

@@ -23,7 +23,9 @@ Randomised per episode, each draw independent of the axes:
 * start altitude.
 
 Mission. Starts are uniform in a disc inside the 500 x 500 m zone. There are two targets,
-uniform in a disc around the start, at random altitudes. The battery drains with
+uniform in a disc around the start, at random altitudes; the task is to fly through target 1
+and then target 2 (within ``target_hit`` metres). The flags ``reached1``/``reached2`` are
+observed, so a policy knows which target is next. The battery drains with
 momentum-theory rotor power ``T^1.5 / sqrt(2 rho A)``, sized so that hover lasts about 60 s.
 An episode ends when the battery is empty or the vehicle reaches the ground.
 
@@ -73,6 +75,7 @@ STATE_COLUMNS = (
     "wind_x", "wind_y", "wind_z",
     "temperature", "payload", "battery",
     "t1_x", "t1_y", "t1_z", "t2_x", "t2_y", "t2_z",
+    "reached1", "reached2",
 )  # fmt: skip
 
 
@@ -232,8 +235,36 @@ class UAVWindSim(BatchedSim):
     def observe(self, s: UAVState) -> np.ndarray:
         return np.column_stack(
             [s.pos, s.vel, s.thrust_dir, s.yaw, s.omega, self.wind(s, s.t), s.temperature, s.payload, s.battery,
-             s.target1, s.target2]
+             s.target1, s.target2, s.reached]
         )
 
     def done(self, s: UAVState) -> np.ndarray:
         return (s.battery <= 0.0) | (s.pos[:, 2] >= 0.0)
+
+    # ------------------------------------------------------------------ the task
+
+    def _next_target(self, s: UAVState) -> tuple[np.ndarray, np.ndarray]:
+        """The target still to reach (target 1, then target 2) and whether one is left."""
+        goal = np.where(s.reached[:, :1], s.target2, s.target1)
+        return goal, ~s.reached.all(axis=1)
+
+    def reward(self, prev: UAVState, action: np.ndarray, state: UAVState) -> np.ndarray:
+        """Progress toward the next target, a bonus per target reached, a penalty for crashing.
+
+        Progress is measured against the target that was next *before* the step, so reaching
+        target 1 does not register as a sudden loss of distance to target 2.
+        """
+        goal, left = self._next_target(prev)
+        progress = np.linalg.norm(prev.pos - goal, axis=1) - np.linalg.norm(state.pos - goal, axis=1)
+        bonus = 10.0 * (state.reached.sum(axis=1) - prev.reached.sum(axis=1))
+        crash = 10.0 * (state.pos[:, 2] >= 0.0)
+        return 0.1 * progress * left + bonus - crash
+
+    def episode_metrics(self, state: UAVState) -> dict[str, np.ndarray]:
+        goal, _ = self._next_target(state)
+        return {
+            "reached_any": state.reached.any(axis=1).astype(float),
+            "reached_both": state.reached.all(axis=1).astype(float),
+            "crashed": (state.pos[:, 2] >= 0.0).astype(float),
+            "final_distance_to_next": np.linalg.norm(state.pos - goal, axis=1),
+        }
