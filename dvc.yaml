@@ -1,14 +1,33 @@
-# rollout -> transform -> discriminate -> report, as real DVC stages over the Hydra configs.
+# train_policy -> rollout -> transform -> discriminate -> report, as real DVC stages over the
+# Hydra configs.
 #   dvc repro                                   # the quick experiment
 #   dvc exp run -S 'overrides=data.n_traj=2000'  # an experiment with a changed parameter
+#   dvc exp run -S experiment=uav_wind -S 'policies=[uav_rl]'
 vars:
   - params.yaml
 
 stages:
+  # One stage per training recipe the experiment needs (params.yaml: policies).
+  train_policy:
+    foreach: ${policies}
+    do:
+      cmd: python pipeline/train_policy.py +train=${item}
+      deps:
+        - pipeline/train_policy.py
+        - src/symsweep/stages/train_policy.py
+        - src/symsweep/envs
+        - conf/train/${item}.yaml
+      outs:
+        - data/policies/${item}.zip
+        - data/policies/${item}.vecnormalize.pkl
+        - data/policies/${item}.json:
+            cache: false
+
   rollout:
     cmd: python pipeline/rollout.py +experiment=${experiment} ${overrides}
     deps:
       - pipeline/rollout.py
+      - data/policies
       - src/symsweep/envs
       - src/symsweep/policies
       - src/symsweep/stages/rollout.py

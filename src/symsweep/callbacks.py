@@ -1,7 +1,7 @@
 """The Hydra callback that brackets a multirun: set up before the jobs, report after them.
 
 Before any job starts it validates every cell of the grid (a bad transform or schema fails
-here, before any work), creates the MLflow experiment once (parallel jobs racing to create
+here, before any work), trains any policy the grid names by recipe whose file is missing, creates the MLflow experiment once (parallel jobs racing to create
 it, or to migrate the sqlite schema, is a known MLflow failure), and opens the sweep's parent
 run. After the last job it closes the parent, collates the report, and fails the command if
 any cell failed, so a scheduled job notices.
@@ -49,10 +49,11 @@ class SweepCallback(Callback):
         from hydra import compose
 
         from symsweep.cell import validate
+        from symsweep.stages.train_policy import ensure_policies
 
         params = OmegaConf.to_container(config.hydra.sweeper.params, resolve=True) if config.hydra.sweeper.get("params") else {}
         jobs = job_overrides(params, list(config.hydra.overrides.task))
-        transforms = set()
+        transforms, cfgs = set(), []
         for overrides in jobs:
             cfg = compose("config", overrides=overrides)
             try:
@@ -60,11 +61,13 @@ class SweepCallback(Callback):
             except SymsweepError as e:
                 raise SymsweepError(f"cell [{' '.join(overrides)}]: {e}") from None
             transforms.add(cfg.transform.spec)
+            cfgs.append(cfg)
         if "identity" not in transforms:
             raise SymsweepError(
                 "this sweep has no identity control; add identity to the transform sweep "
                 "(the control is what shows the discriminator cannot win on chance alone)"
             )
+        ensure_policies(cfgs)  # before the jobs, so parallel jobs never race to train one
         tracker = Tracker(tracking_uri(config.mlflow.tracking_uri))
         experiment_id = tracker.ensure_experiment(config.experiment_name, Path(config.mlflow.artifact_root))
         sweep_key = content_hash({"experiment": config.experiment_name, "params": params,

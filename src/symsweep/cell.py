@@ -42,7 +42,7 @@ class CellSummary:
 
 def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     """Everything that can be checked without data; raises SymsweepError with the reason."""
-    schema = make_schema(cfg.env)
+    schema = make_schema(cfg.env, cfg.policy)
     return schema, parse_transform(cfg.transform.spec, schema)
 
 

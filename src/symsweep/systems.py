@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import glob
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -40,8 +41,27 @@ def make_policy(policy_cfg: DictConfig, sim: BatchedSim) -> Policy:
     return _instantiate(policy_cfg.agent, sim=sim)
 
 
-def make_schema(env_cfg: DictConfig) -> Schema:
-    """The env's schema: inline in the config, or the path of a YAML file holding it."""
+def make_schema(env_cfg: DictConfig, policy_cfg: DictConfig | None = None) -> Schema:
+    """The env's schema (inline in the config, or the path of a YAML file holding it), as fed
+    for ``policy_cfg``.
+
+    A policy may list fields it never observes (``policy.unobserved``): the UAV's targets mean
+    nothing to a random policy, so they are not part of its behaviour and are not fed to the
+    discriminator for it. Feeding them would test only how the targets were drawn.
+    """
+    schema = _env_schema(env_cfg)
+    hidden = list(policy_cfg.get("unobserved") or []) if policy_cfg is not None else []
+    if not hidden:
+        return schema
+    names = [f.name for f in schema.fields]
+    for name in hidden:
+        if name not in names:
+            raise SchemaError(f"policy {policy_cfg.name}: unobserved field {name!r} is not in env {env_cfg.name}'s "
+                              f"schema; its fields are {', '.join(names)}")
+    return replace(schema, fields=tuple(replace(f, feed=False) if f.name in hidden else f for f in schema.fields))
+
+
+def _env_schema(env_cfg: DictConfig) -> Schema:
     spec = env_cfg.schema
     where = f"env {env_cfg.name}: schema"
     if isinstance(spec, str):
@@ -61,7 +81,9 @@ def input_files(cfg: DictConfig) -> list[Path]:
         files += dataset_files(cfg.env)
     agent = cfg.policy.get("agent")
     if agent is not None and agent.get("path"):
-        files.append(Path(agent.path))
+        from symsweep.policies.sb3 import normalizer_path
+
+        files += [Path(agent.path), normalizer_path(agent.path)]
     return files
 
 

@@ -40,15 +40,16 @@ class SimEnv(gym.Env):
         return self._obs(), {}
 
     def step(self, action):
-        self._state = self.sim.step(self._state, np.asarray(action, dtype=np.float64)[None])
+        prev, a = self._state, np.asarray(action, dtype=np.float64).reshape(1, -1)
+        self._state = self.sim.step(prev, a)
         self._t += 1
+        reward = float(self.sim.reward(prev, a, self._state)[0])
         terminated = bool(self.sim.done(self._state)[0])
         truncated = self._t >= self.sim.horizon
-        return self._obs(), self.reward(), terminated, truncated, {}
-
-    def reward(self) -> float:
-        """Billiard-like systems have no task; subclasses with one override this."""
-        return 0.0
+        info = {}
+        if terminated or truncated:
+            info["episode_metrics"] = {k: float(v[0]) for k, v in self.sim.episode_metrics(self._state).items()}
+        return self._obs(), reward, terminated, truncated, info
 
     def _obs(self) -> np.ndarray:
         return self.sim.observe(self._state)[0].astype(np.float32)

@@ -1,5 +1,9 @@
 """Any stable-baselines3 ``.zip`` as a batched policy, restored with the algorithm's ``load``.
 
+A policy trained on normalised observations (``stages/train_policy``) has SB3's
+``VecNormalize`` statistics beside it, as ``<name>.vecnormalize.pkl``; they are loaded with
+``VecNormalize.load`` and applied to every batch, as RL Zoo does at evaluation.
+
 Stochastic SB3 policies sample with torch's global generator, so before every batch the
 policy reseeds torch from the rollout's own rng: the same seed gives the same actions.
 The file's content hash is part of the rollout and cell keys (``systems.input_fingerprint``),
@@ -39,6 +43,12 @@ def load_model(path: str | Path, algo: str = "auto"):
     raise DataError(f"{path}: not a loadable stable-baselines3 policy ({'; '.join(errors)}); set policy.agent.algo")
 
 
+def normalizer_path(path: str | Path) -> Path:
+    """Where SB3's observation statistics for the policy file ``path`` live, if it has any."""
+    stem = Path(path).with_suffix("")
+    return stem.with_name(stem.name + ".vecnormalize.pkl")
+
+
 class SB3Policy(Policy):
     def __init__(self, sim: BatchedSim, path: str, algo: str = "auto", deterministic: bool = False) -> None:
         super().__init__(sim)
@@ -49,9 +59,25 @@ class SB3Policy(Policy):
         got = int(np.prod(self.model.observation_space.shape))
         if got != want:
             raise DataError(f"{self.path}: the policy expects observations of size {got}, the env gives {want}")
+        self.normalizer = self._load_normalizer(normalizer_path(self.path))
+
+    def _load_normalizer(self, path: Path):
+        if not path.is_file():
+            return None
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        from symsweep.envs.vec_env import BatchedVecEnv
+
+        try:
+            return VecNormalize.load(str(path), BatchedVecEnv(self.sim, 1))
+        except (ValueError, AssertionError, EOFError, OSError) as e:
+            raise DataError(f"{path}: cannot use these observation statistics with {self.path} ({e})") from e
 
     def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         torch.manual_seed(int(rng.integers(0, 2**31 - 1)))
         shape = (obs.shape[0], *self.model.observation_space.shape)
-        action, _ = self.model.predict(obs.reshape(shape).astype(np.float32), deterministic=self.deterministic)
+        x = obs.reshape(shape).astype(np.float32)
+        if self.normalizer is not None:
+            x = self.normalizer.normalize_obs(x)
+        action, _ = self.model.predict(x, deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float64).reshape(obs.shape[0], -1)

@@ -1,0 +1,131 @@
+"""Training policies on symsweep's own simulators: the VecEnv, the train stage, the SB3 policy."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from symsweep.envs.uav_wind import UAVWindSim
+from symsweep.envs.vec_env import BatchedVecEnv
+from symsweep.errors import SchemaError
+from symsweep.sweep import config_dir
+
+
+def _cfg(*overrides: str):
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def test_vec_env_resets_each_copy_when_its_own_episode_ends():
+    sim = UAVWindSim(horizon=5)
+    venv = BatchedVecEnv(sim, 4, seed=0)
+    obs = venv.reset()
+    assert obs.shape == (4, len(sim.state_columns)) and obs.dtype == np.float32
+    for _ in range(5):
+        obs, reward, done, infos = venv.step(np.zeros((4, 4), dtype=np.float32))
+        assert reward.shape == (4,)
+    # The horizon ended every episode at step 5: truncated, with the last observation kept.
+    assert done.all()
+    assert all(info["TimeLimit.truncated"] for info in infos)
+    terminal = np.stack([info["terminal_observation"] for info in infos])
+    assert not np.allclose(terminal, obs)  # the returned obs is the new episode's first
+    assert set(infos[0]["episode_metrics"]) == {"reached_any", "reached_both", "crashed", "final_distance_to_next"}
+    np.testing.assert_array_equal(obs[:, sim.state_columns.index("battery")], 1.0)
+
+
+def test_vec_env_is_reproducible_from_its_seed():
+    runs = []
+    for _ in range(2):
+        venv = BatchedVecEnv(UAVWindSim(), 3)
+        venv.seed(7)
+        seq = [venv.reset()]
+        for _ in range(3):
+            seq.append(venv.step(np.ones((3, 4), dtype=np.float32))[0])
+        runs.append(np.stack(seq))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_vec_env_reward_is_the_simulators():
+    sim = UAVWindSim()
+    venv = BatchedVecEnv(sim, 8, seed=1)
+    venv.reset()
+    prev = venv._state
+    action = np.random.default_rng(0).normal(size=(8, 4)).astype(np.float32)
+    _, reward, _, _ = venv.step(action)
+    np.testing.assert_allclose(reward, sim.reward(prev, action.astype(np.float64), venv._state), rtol=1e-6)
+
+
+def test_uav_reward_pays_for_progress_and_targets():
+    sim = UAVWindSim()
+    s = sim.reset(2, np.random.default_rng(0))
+    toward = (s.target1 - s.pos) / np.linalg.norm(s.target1 - s.pos, axis=1, keepdims=True) * 10.0
+    s_toward = sim.step(s, np.column_stack([toward, np.zeros(2)]))
+    s_away = sim.step(s, np.column_stack([-toward, np.zeros(2)]))
+    assert np.all(sim.reward(s, None, s_toward) > sim.reward(s, None, s_away))
+    from dataclasses import replace
+
+    at_target = replace(s, pos=s.target1.copy())
+    reached = sim.step(at_target, np.zeros((2, 4)))
+    assert np.all(reached.reached[:, 0]) and np.all(sim.reward(at_target, None, reached) > 9.0)
+
+
+def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp_path, caplog):
+    from symsweep.policies.sb3 import SB3Policy
+    from symsweep.stages.train_policy import train_policy
+    from symsweep.systems import make_sim
+
+    overrides = ["+train=uav_rl", f"paths.data={tmp_path}", "train.total_timesteps=512", "train.n_envs=4",
+                 "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=1"]
+    cfg = _cfg(*overrides)
+    out = train_policy(cfg)
+    assert out == tmp_path / "policies/uav_rl.zip"
+    record = json.loads((tmp_path / "policies/uav_rl.json").read_text())
+    assert record["algo"] == "PPO" and record["timesteps"] >= 512
+    assert (tmp_path / "policies/uav_rl.vecnormalize.pkl").is_file()
+    stamp = out.stat().st_mtime_ns
+    caplog.set_level("INFO")
+    assert train_policy(cfg) == out
+    assert out.stat().st_mtime_ns == stamp and "up to date" in caplog.text
+    # A changed recipe retrains.
+    train_policy(_cfg(*overrides, "train.hyperparams.learning_rate=0.001"))
+    assert out.stat().st_mtime_ns != stamp
+
+    sim = make_sim(cfg.env)
+    policy = SB3Policy(sim, str(out))
+    assert policy.normalizer is not None
+    obs = sim.observe(sim.reset(5, np.random.default_rng(0)))
+    a1 = policy.act(obs, np.random.default_rng(3))
+    a2 = policy.act(obs, np.random.default_rng(3))
+    assert a1.shape == (5, 4)
+    np.testing.assert_array_equal(a1, a2)  # stochastic, but seeded by the rollout's rng
+
+
+def test_policy_file_and_its_statistics_are_inputs_of_the_cell(tmp_path):
+    from symsweep.systems import input_files
+
+    cfg = _cfg("env=uav_wind", "policy=rl_uav", f"paths.data={tmp_path}")
+    assert [p.name for p in input_files(cfg)] == ["uav_rl.zip", "uav_rl.vecnormalize.pkl"]
+
+
+def test_unknown_algorithm_and_missing_recipe_are_clear_errors(tmp_path):
+    from symsweep.stages.train_policy import train_policy
+
+    with pytest.raises(SchemaError, match="train.algo 'NOPE'"):
+        train_policy(_cfg("+train=uav_rl", f"paths.data={tmp_path}", "train.algo=NOPE"))
+    with pytest.raises(SchemaError, match=r"\+train="):
+        train_policy(_cfg(f"paths.data={tmp_path}"))
+
+
+def test_random_policy_does_not_feed_fields_it_never_observes():
+    from symsweep.systems import make_schema
+
+    cfg = _cfg("env=uav_wind", "policy=random_uav")
+    fed = {f.name for f in make_schema(cfg.env, cfg.policy).fed_fields}
+    assert "pos" in fed and not {"target1", "target2"} & fed
+    assert {"target1", "target2"} <= {f.name for f in make_schema(cfg.env).fed_fields}
+    bad = _cfg("env=uav_wind", "policy=random_uav", "policy.unobserved=[nowhere]")
+    with pytest.raises(SchemaError, match="unobserved field 'nowhere'"):
+        make_schema(bad.env, bad.policy)
