@@ -129,3 +129,37 @@ def test_random_policy_does_not_feed_fields_it_never_observes():
     bad = _cfg("env=uav_wind", "policy=random_uav", "policy.unobserved=[nowhere]")
     with pytest.raises(SchemaError, match="unobserved field 'nowhere'"):
         make_schema(bad.env, bad.policy)
+
+
+@pytest.mark.integration
+def test_tiny_uav_sweep_with_a_trained_policy_end_to_end(workdir):
+    """Train a tiny policy with the real stage, then sweep random and rl through MLflow to table.csv."""
+    from tests.conftest import read_table, run_cli
+
+    r = run_cli(["-m", "symsweep.train", "+train=uav_rl", "train.total_timesteps=2048", "train.n_envs=8",
+                 "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=128"], workdir)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (workdir / "data/policies/uav_rl.zip").is_file()
+    r = run_cli(["-m", "symsweep", "+experiment=uav_wind", "transform=identity,rotate_z", "data.n_traj=300",
+                 "discriminator.max_epochs=3", "-m"], workdir)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    table = read_table(workdir / "outputs/uav_wind/table.csv")
+    assert {(p, t) for (_, p, t) in table} >= {(p, t) for p in ("random", "rl") for t in ("identity", "rotate_z")}
+    assert all(row["verdict"] != "failed" for row in table.values())
+    assert list((workdir / "data/rollouts/uav_wind/rl").glob("*.parquet"))
+
+
+def test_training_is_reproducible_from_the_recipe_seed(tmp_path):
+    import torch
+
+    from symsweep.policies.sb3 import load_model
+    from symsweep.stages.train_policy import train_policy
+
+    tiny = ["+train=uav_rl", "train.total_timesteps=256", "train.n_envs=4", "train.hyperparams.n_steps=32",
+            "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=2"]
+    params = []
+    for d in ("a", "b"):
+        out = train_policy(_cfg(*tiny, f"paths.data={tmp_path / d}"))
+        params.append(load_model(out, "PPO").policy.state_dict())
+    for k in params[0]:
+        torch.testing.assert_close(params[0][k], params[1][k], rtol=0, atol=0)

@@ -1,7 +1,8 @@
 # @package _global_
-# The paper's Table 2 rows on the UAV in wind, plus the identity control.
+# The paper's Table 2 rows on the UAV in wind, plus the identity control, for the random policy
+# and the PPO policy trained on the batched simulator (conf/train/uav_rl.yaml; trained first if
+# data/policies/uav_rl.zip is missing).
 #   python -m symsweep +experiment=uav_wind -m
-# The trained `rl` policy is not built yet (issue 4); this sweeps the random policy.
 defaults:
   - override /env: uav_wind
   - override /policy: random_uav
@@ -18,5 +19,5 @@ hydra:
   sweeper:
     params:
       env: uav_wind
-      policy: random_uav
+      policy: random_uav,rl_uav
       transform: identity,rotate_x,rotate_y,rotate_z,reflect_x,reflect_y,reflect_z,translate_x,translate_y,translate_z

@@ -12,7 +12,7 @@ train:
   seed: 0                   # the policy's own seed: a sweep's seed does not retrain it
   policy: MlpPolicy
   n_envs: 128
-  total_timesteps: 6000000
+  total_timesteps: 12000000
   max_minutes: 20           # wall-time cap on 2 cores; whichever limit comes first stops training
   normalize: {obs: true, reward: true}
   hyperparams:

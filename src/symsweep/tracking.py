@@ -110,16 +110,21 @@ class Tracker:
         _retry(self.client.set_terminated, run_id, "FAILED" if failed else "FINISHED")
 
     def latest_parent(self, experiment_name: str) -> str | None:
+        parents = self.parents(experiment_name, limit=1)
+        return parents[0] if parents else None
+
+    def parents(self, experiment_name: str, limit: int = 1000) -> list[str]:
+        """The experiment's sweep (parent) run ids, newest first."""
         exp = self.client.get_experiment_by_name(experiment_name)
         if exp is None:
-            return None
+            return []
         runs = self.client.search_runs(
             [exp.experiment_id],
             filter_string=f"tags.`{ROLE}` = 'sweep'",
             order_by=["attributes.start_time DESC"],
-            max_results=1,
+            max_results=limit,
         )
-        return runs[0].info.run_id if runs else None
+        return [r.info.run_id for r in runs]
 
     def children(self, parent_id: str) -> list:
         parent = self.client.get_run(parent_id)
