@@ -3,15 +3,13 @@
 #   python -m symsweep +experiment=mountain_car -m
 defaults:
   - override /env: mountain_car
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 experiment_name: mountain_car
 data:
   n_traj: 4000
 
 hydra:
-  launcher:
-    n_jobs: 2
   sweeper:
     params:
       env: mountain_car

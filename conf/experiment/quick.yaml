@@ -3,15 +3,13 @@
 #   python -m symsweep +experiment=quick -m
 defaults:
   - override /env: billiard
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 experiment_name: quick
 data:
   n_traj: 5000
 
 hydra:
-  launcher:
-    n_jobs: 2
   sweeper:
     params:
       env: billiard

@@ -6,7 +6,7 @@
 defaults:
   - override /env: uav_wind
   - override /policy: random_uav
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 experiment_name: uav_wind
 data:
@@ -14,8 +14,6 @@ data:
   stride: 10              # the vehicle is simulated at 10 Hz and recorded at 1 Hz
 
 hydra:
-  launcher:
-    n_jobs: 2
   sweeper:
     params:
       env: uav_wind

@@ -65,11 +65,16 @@ class Tracker:
     # --------------------------------------------------------------- experiments
 
     def ensure_experiment(self, name: str, artifact_root: Path | None = None) -> str:
-        """Get or create the experiment. Call once before parallel jobs start: creation races."""
+        """Get or create the experiment. Call once before parallel jobs start: creation races.
+
+        A tracking server keeps artifacts where it was told to (``--artifacts-destination``), so
+        ``artifact_root`` only applies to a local store.
+        """
         exp = self.client.get_experiment_by_name(name)
         if exp is not None:
             return exp.experiment_id
-        location = (Path(artifact_root) / name).resolve().as_uri() if artifact_root else None
+        remote = self.uri.startswith(("http://", "https://", "databricks"))
+        location = (Path(artifact_root) / name).resolve().as_uri() if artifact_root and not remote else None
         try:
             return self.client.create_experiment(name, artifact_location=location)
         except MlflowException:
