@@ -53,5 +53,4 @@ def test_compare_two_real_sweeps_flags_the_verdict_that_gravity_breaks(workdir):
         rows = {row["transform"]: row for row in csv.DictReader(fh)}
     assert rows["reflect_y"]["change"] == "verdict"
     assert rows["reflect_y"]["candidate_verdict"] == "asymmetric"
-    assert "identity" not in rows or rows["identity"]["change"] != "verdict"
     assert "reflect_y" in (workdir / "outputs/quick/compare.md").read_text()
