@@ -64,6 +64,14 @@ def test_unknown_transform_config(tmp_path):
     assert "transform" in r.stderr and "c5" in r.stderr
 
 
+def test_unknown_transform_config_in_a_multirun_stops_before_any_cell(tmp_path):
+    # Hydra turns a callback's exception into a warning; the sweep must still stop, non-zero.
+    r = run_cli(["-m", "symsweep", "transform=identity,c5", *TINY, "-m"], tmp_path)
+    assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "transform/c5" in r.stderr and "cannot start" in r.stderr
+    assert not (tmp_path / "data").exists()
+
+
 def test_any_cn_from_config(tmp_path):
     r = run_cli(["-m", "symsweep", "transform=cn", "transform.n=5", *TINY], tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]

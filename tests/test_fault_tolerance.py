@@ -25,9 +25,9 @@ def _cells(workdir, experiment: str) -> list:
 
 
 def test_twenty_parallel_cells_on_sqlite_all_log_without_lock_errors(workdir):
-    # 10 transforms x 2 seeds = 20 cells, two joblib workers writing to one sqlite store.
-    transforms = "identity,c2,c3,c4,c5,c6,c8,reflect_x,reflect_y,rotate"
-    r = run_cli(["-m", "symsweep", "+experiment=quick", f"transform={transforms}", "seed=0,1",
+    # 5 transforms x 4 seeds = 20 cells, two joblib workers writing to one sqlite store.
+    transforms = "identity,c2,c3,c4,c8"
+    r = run_cli(["-m", "symsweep", "+experiment=quick", f"transform={transforms}", "seed=0,1,2,3",
                  "experiment_name=parallel", *TINY, "-m"], workdir)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-3000:]

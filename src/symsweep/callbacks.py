@@ -44,6 +44,8 @@ class SweepCallback(Callback):
             self._start(config)
         except SymsweepError as e:
             _stop(f"error: {e}", 2)
+        except Exception as e:  # e.g. a config group option that does not exist
+            _stop(f"error: the sweep cannot start: {type(e).__name__}: {e}", 2)
 
     def _start(self, config: DictConfig) -> None:
         from hydra import compose
