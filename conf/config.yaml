@@ -15,7 +15,8 @@ seed: 0
 data:
   n_traj: 5000            # per (env, policy, seed); half transformed; 2,000 land in the test split
   splits: {train: 0.5, val: 0.1, test: 0.4}
-  rollout_batch: 4096     # simulator batch size
+  rollout_batch: 4096     # at most this many copies per simulator batch (batches are equal; each has its own stream)
+  rollout_workers: 2      # processes that share a rollout's batches (1: all in this one); same data for any number
   stride: 1               # record every k-th step (the simulator still runs every step)
 
 verdict:
@@ -26,6 +27,17 @@ verdict:
 control:
   initial_state: true     # run the two-sample test on initial states alone
   matching: auto          # off | auto (when confounded) | on: re-test on matched starts
+
+# Policies a sweep names by recipe (policy.train) and that are missing are trained before any
+# cell runs, side by side; `overrides` go to every such recipe, e.g. a smoke test's tiny budget:
+#   'policy_training.overrides=["train.total_timesteps=2048"]'
+policy_training:
+  workers: 2
+  overrides: []
+
+# python -m symsweep.evaluate +experiment=<name>: each policy's task measures
+evaluate:
+  n_episodes: 1000
 
 paths:
   data: data

@@ -163,3 +163,24 @@ def test_training_is_reproducible_from_the_recipe_seed(tmp_path):
         params.append(load_model(out, "PPO").policy.state_dict())
     for k in params[0]:
         torch.testing.assert_close(params[0][k], params[1][k], rtol=0, atol=0)
+
+
+@pytest.mark.integration
+def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(workdir):
+    """From nothing: the sweep trains rl1 and rl2 (tiny budgets, in parallel), then runs
+    random, rl1 and rl2 through rollout, transform, MLflow and the report."""
+    from tests.conftest import read_table, run_cli
+
+    tiny_training = 'policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",' \
+                    '"train.hyperparams.n_steps=64","train.hyperparams.batch_size=128"]'
+    r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity,c4", "data.n_traj=120",
+                 "discriminator.max_epochs=2", tiny_training, "-m"], workdir)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out[-4000:]
+    for name in ("pusher_rl1", "pusher_rl2"):
+        assert (workdir / f"data/policies/{name}.zip").is_file()
+        assert json.loads((workdir / f"data/policies/{name}.json").read_text())["timesteps"] >= 512
+    assert "training it with recipe pusher_rl1" in out and "training it with recipe pusher_rl2" in out
+    table = read_table(workdir / "outputs/pusher/table.csv")
+    assert {(p, t) for (_, p, t) in table} == {(p, t) for p in ("random", "rl1", "rl2") for t in ("identity", "c4")}
+    assert all(row["verdict"] != "failed" for row in table.values())

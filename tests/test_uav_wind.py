@@ -7,7 +7,7 @@ ground are along z). The z reflection and rotations about x or y do not, because
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import gymnasium as gym
 import numpy as np
@@ -33,10 +33,16 @@ def _act(M: np.ndarray, s: UAVState) -> UAVState:
     sense = det * M[2, 2]  # +1 keeps the sense of rotation about z, -1 flips it
     return replace(
         s,
-        pos=vec(s.pos), vel=vec(s.vel), thrust_dir=vec(s.thrust_dir), omega=det * vec(s.omega),
-        yaw=np.arctan2(heading[:, 1], heading[:, 0]), yaw_rate=sense * s.yaw_rate,
-        wind_mean=vec(s.wind_mean), gust_amp=s.gust_amp @ M.T,
-        target1=vec(s.target1), target2=vec(s.target2),
+        pos=vec(s.pos),
+        vel=vec(s.vel),
+        thrust_dir=vec(s.thrust_dir),
+        omega=det * vec(s.omega),
+        yaw=np.arctan2(heading[:, 1], heading[:, 0]),
+        yaw_rate=sense * s.yaw_rate,
+        wind_mean=vec(s.wind_mean),
+        gust_amp=s.gust_amp @ M.T,
+        target1=vec(s.target1),
+        target2=vec(s.target2),
     )
 
 
@@ -127,10 +133,34 @@ def test_thin_warm_air_drains_the_battery_faster():
     assert sim._power(np.array(20.0), rho_hot_high) > sim._power(np.array(20.0), rho_cold_low)
 
 
+def test_stepped_gusts_match_the_wind_function():
+    """A step turns the gusts' phases instead of calling sin; the wind stays the same function."""
+    sim = UAVWindSim()
+    rng = np.random.default_rng(1)
+    s = sim.reset(64, rng)
+    wind = slice(
+        UAVWindSim.state_columns.index("wind_x"), UAVWindSim.state_columns.index("wind_z") + 1
+    )
+    for _ in range(600):
+        s = sim.step(s, rng.normal(scale=[3.0, 3.0, 1.0, 0.5], size=(64, 4)))
+    np.testing.assert_allclose(sim.observe(s)[:, wind], sim.wind(s, s.t), rtol=0, atol=1e-9)
+    # A state of plain (n, 3) arrays, without the cache, steps the same.
+    plain = replace(s, **{f.name: np.array(getattr(s, f.name), order="C") for f in fields(s)})
+    a = rng.normal(scale=[3.0, 3.0, 1.0, 0.5], size=(64, 4))
+    np.testing.assert_allclose(
+        sim.observe(sim.step(plain, a)), sim.observe(sim.step(s, a)), rtol=0, atol=1e-9
+    )
+    # and so does one with some copies reset (BatchedSim.reset_some)
+    mixed = sim.reset_some(s, np.array([0, 5]), rng)
+    obs = sim.observe(sim.step(mixed, a))
+    np.testing.assert_allclose(obs[6:], sim.observe(sim.step(s, a))[6:], rtol=0, atol=1e-9)
+    assert obs[0, UAVWindSim.state_columns.index("battery")] > 0.99
+
+
 def test_check_env_and_seeded_reproducibility():
     env = gym.make("symsweep/UAVWind-v0")
     check_env(env.unwrapped)
-    assert env.observation_space.shape == (25,)
+    assert env.observation_space.shape == (len(UAVWindSim.state_columns),) == (27,)
     runs = []
     for _ in range(2):
         obs, _ = env.reset(seed=11)
@@ -147,8 +177,23 @@ def test_check_env_and_seeded_reproducibility():
 def test_tiny_uav_sweep_end_to_end(workdir):
     from tests.conftest import read_table, run_cli
 
-    r = run_cli(["-m", "symsweep", "+experiment=uav_wind", "transform=identity,rotate_x,reflect_z",
-                 "data.n_traj=300", "discriminator.max_epochs=3", "-m"], workdir)
+    # The random policy only (the experiment's rl policy would be trained first; its sweep is
+    # tests/test_train_policy.py's), with 2 rollout batches, so the rollout runs in a pool of
+    # worker processes started from a joblib (loky) job.
+    r = run_cli(
+        [
+            "-m",
+            "symsweep",
+            "+experiment=uav_wind",
+            "hydra.sweeper.params.policy=random_uav",
+            "transform=identity,rotate_x,reflect_z",
+            "data.n_traj=300",
+            "data.rollout_batch=150",
+            "discriminator.max_epochs=3",
+            "-m",
+        ],
+        workdir,
+    )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/uav_wind/table.csv")
     # Confounded cells may add their matched re-run as an extra row.
@@ -158,7 +203,9 @@ def test_tiny_uav_sweep_end_to_end(workdir):
     from symsweep.store import read_trajectories
 
     trajs = read_trajectories(rollout, ["x", "battery"])
-    assert np.all(np.diff(trajs.t)[np.diff(trajs.traj_id) == 0] == pytest.approx(1.0))  # stride 10 at 10 Hz
+    assert np.all(
+        np.diff(trajs.t)[np.diff(trajs.traj_id) == 0] == pytest.approx(1.0)
+    )  # stride 10 at 10 Hz
 
 
 def test_uav_schema_refuses_rotations_it_cannot_apply():

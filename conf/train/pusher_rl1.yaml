@@ -1,29 +1,31 @@
 # @package _global_
-# Pusher policy #1: PPO, 64x64 tanh MLP, long-horizon returns (gamma 0.99).
+# Pusher policy #1: SAC, which learns far more from each PyBullet step than PPO does (the
+# pusher simulates at ~5k steps/s, so samples, not updates, are what 20 minutes buys).
 # Reward: 10 x the ball's progress toward the target + the fingertip's progress toward the
-# ball - a small torque cost (src/symsweep/envs/pusher.py). 32 PyBullet copies per step.
+# ball - a small torque cost (src/symsweep/envs/pusher.py). 4 PyBullet copies per step.
 #   python -m symsweep.train +train=pusher_rl1
 defaults:
   - override /env: pusher
 
 train:
   name: pusher_rl1
-  algo: PPO
+  algo: SAC
   seed: 0
   policy: MlpPolicy
-  n_envs: 32
-  total_timesteps: 4000000
+  n_envs: 4
+  total_timesteps: 1000000
   max_minutes: 20           # wall-time cap on one core; whichever limit comes first stops training
-  normalize: {obs: true, reward: true}
+  normalize: {obs: true, reward: false}   # SAC wants the raw reward scale
   hyperparams:
-    n_steps: 256
-    batch_size: 1024
-    n_epochs: 10
+    learning_starts: 5000
+    buffer_size: 300000
+    batch_size: 256
     learning_rate: 0.0003
-    gamma: 0.99
-    gae_lambda: 0.95
-    ent_coef: 0.0
-    policy_kwargs: {net_arch: [64, 64]}
+    gamma: 0.98
+    tau: 0.005
+    train_freq: 1
+    gradient_steps: 1
+    policy_kwargs: {net_arch: [128, 128]}
   num_threads: 1
-  log_every: 250000
+  log_every: 50000
   force: false

@@ -54,7 +54,7 @@ def cell_key(cfg: DictConfig, variant: str = "") -> str:
             "policy": plain(cfg.policy),
             "transform": cfg.transform.spec,
             "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k != "num_threads"},
-            "data": plain(cfg.data),
+            "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
             "verdict": plain(cfg.verdict),
             "control": plain(cfg.control),
             "seed": int(cfg.seed),

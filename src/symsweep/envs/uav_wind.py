@@ -31,12 +31,19 @@ An episode ends when the battery is empty or the vehicle reaches the ground.
 
 Gusts are a deterministic function of hidden state (amplitude vectors, frequencies, phases)
 and time, so a step needs no random numbers. That makes exact equivariance tests possible:
-transform the whole state, simulate, and compare.
+transform the whole state, simulate, and compare. (A step turns the phases' sines and cosines
+by the rotation through ``2 pi f h`` rather than calling ``sin`` afresh, which would be a third
+of a step's cost; the two agree to ~1e-11 over an episode, mostly the rounding in ``t``.)
+
+Speed: a step works on (3, n) component rows (the state's (n, 3) vectors are views of them),
+about a hundred whole-array numpy operations and no Python loop over vehicles: ~2 ms for 10k
+vehicles on one core.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -45,10 +52,20 @@ from symsweep.envs.base import BatchedSim
 G = 9.81
 R_AIR = 287.05
 RHO0 = 1.225
+TWO_PI = 2.0 * np.pi
 
 
 @dataclass
 class UAVState:
+    """One batch of vehicles. Arrays have the batch first; vectors are (n, 3).
+
+    The simulator builds the vector fields as transposed views of (3, n) component rows, so a
+    step works on contiguous x, y and z rows; any (n, 3) array is accepted as well. States are
+    values: :meth:`UAVWindSim.step` returns a new one and nothing edits a state in place. A state
+    made by ``reset`` or ``step`` also carries its gust phases and wind (the ``_gusts``
+    attribute, not a field: ``dataclasses.replace`` drops it, and it is then recomputed).
+    """
+
     pos: np.ndarray  # (n, 3) m, NED
     vel: np.ndarray  # (n, 3) m/s
     thrust_dir: np.ndarray  # (n, 3) unit thrust axis
@@ -77,6 +94,51 @@ STATE_COLUMNS = (
     "t1_x", "t1_y", "t1_z", "t2_x", "t2_y", "t2_z",
     "reached1", "reached2",
 )  # fmt: skip
+
+
+def _rows(a: np.ndarray) -> np.ndarray:
+    """The (k, n) component rows of an (n, k) array; free for the views this module makes."""
+    return np.ascontiguousarray(np.asarray(a, dtype=float).T)
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the component rows of (k, n): sqrt(v0^2 + v1^2 + ...), in that order."""
+    return np.sqrt(np.einsum("ij,ij->j", v, v))
+
+
+class _Gusts(NamedTuple):
+    """What a state made by ``reset`` or ``step`` carries about its gusts, so a step needs no trig.
+
+    ``sin``/``cos`` of the phases ``2 pi f t + phi`` at the state's time; one substep ``h``
+    turns them through the angle ``2 pi f h`` (``sin_h``/``cos_h``), a rotation, so rounding
+    errors add up only linearly; ``wind`` is the (3, n) wind at the state's time.
+    """
+
+    sin: np.ndarray  # (K, n)
+    cos: np.ndarray  # (K, n)
+    h: float
+    sin_h: np.ndarray  # (K, n)
+    cos_h: np.ndarray  # (K, n)
+    wind: np.ndarray  # (3, n)
+
+
+def _wind_rows(s: UAVState, sin: np.ndarray) -> np.ndarray:
+    """The (3, n) wind from the gusts' sines (K, n): mean + sum_k sin_k amp_k."""
+    mean = _rows(s.wind_mean)
+    if sin.shape[0] == 0:
+        return mean + 0.0
+    amp = np.ascontiguousarray(np.transpose(s.gust_amp, (2, 1, 0)), dtype=float)  # (3, K, n)
+    gust = amp[:, 0] * sin[0]
+    for j in range(1, sin.shape[0]):
+        gust += amp[:, j] * sin[j]
+    return mean + gust
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """``(a + pi) % 2 pi - pi``, with fmod: the same values, for a fraction of the cost."""
+    m = np.fmod(a + np.pi, TWO_PI)
+    np.add(m, TWO_PI, out=m, where=m < 0.0)
+    return m - np.pi
 
 
 class UAVWindSim(BatchedSim):
@@ -131,112 +193,198 @@ class UAVWindSim(BatchedSim):
     # ------------------------------------------------------------------ physics pieces
 
     def _power(self, thrust: np.ndarray, rho: np.ndarray) -> np.ndarray:
-        return np.maximum(thrust, 0.0) ** 1.5 / np.sqrt(2.0 * rho * self.rotor_area) / self.efficiency
+        """Momentum-theory rotor power ``T^1.5 / sqrt(2 rho A) / efficiency`` (T^1.5 as T sqrt(T))."""
+        x = np.maximum(thrust, 0.0)
+        return x * np.sqrt(x) / np.sqrt(2.0 * rho * self.rotor_area) / self.efficiency
 
     @staticmethod
     def air_density(z: np.ndarray, temperature_c: np.ndarray) -> np.ndarray:
         """ISA pressure at altitude -z, with the episode's temperature."""
+        return UAVWindSim._density(np.asarray(z), R_AIR * (np.asarray(temperature_c) + 273.15))
+
+    @staticmethod
+    def _density(z: np.ndarray, r_temp: np.ndarray) -> np.ndarray:
         h = np.clip(-z, 0.0, 10_000.0)
-        p = 101_325.0 * (1.0 - 2.25577e-5 * h) ** 5.25588
-        return p / (R_AIR * (temperature_c + 273.15))
+        base = 1.0 - 2.25577e-5 * h
+        # base ** 5.25588, as exp(5.25588 log base): numpy vectorises exp and log, not pow.
+        p = 101_325.0 * np.exp(5.25588 * np.log(base))
+        return p / r_temp
 
     @staticmethod
     def wind(s: UAVState, t: np.ndarray) -> np.ndarray:
-        phase = 2.0 * np.pi * s.gust_freq * t[:, None] + s.gust_phase
-        return s.wind_mean + np.einsum("nk,nkj->nj", np.sin(phase), s.gust_amp)
+        """The (n, 3) wind at times ``t``: the mean plus the gusts' sinusoids."""
+        phase = TWO_PI * _rows(s.gust_freq)  # (K, n)
+        phase *= t
+        phase += _rows(s.gust_phase)
+        return _wind_rows(s, np.sin(phase)).T
+
+    def _gusts(self, s: UAVState) -> _Gusts:
+        """The gust phases of ``s`` at its time, and their turn per substep: cached, or computed."""
+        h = self.dt / self.substeps
+        g = getattr(s, "_gusts", None)
+        if g is not None and g.h == h:
+            return g
+        freq = _rows(s.gust_freq)
+        if g is None:
+            phase = TWO_PI * freq
+            phase *= s.t
+            phase += _rows(s.gust_phase)
+            sin = np.sin(phase)
+            g = _Gusts(sin, np.cos(phase), h, sin, sin, _wind_rows(s, sin))
+        turn = TWO_PI * freq
+        turn *= h
+        return g._replace(h=h, sin_h=np.sin(turn), cos_h=np.cos(turn))
+
+    def _wind_now(self, s: UAVState) -> np.ndarray:
+        g = getattr(s, "_gusts", None)
+        return self.wind(s, s.t).T if g is None else g.wind
 
     # ------------------------------------------------------------------ BatchedSim
 
     def reset(self, n: int, rng: np.random.Generator) -> UAVState:
-        def disc(radius: float) -> np.ndarray:
+        def disc(radius: float) -> tuple[np.ndarray, np.ndarray]:
             r = radius * np.sqrt(rng.uniform(size=n))
             phi = rng.uniform(-np.pi, np.pi, size=n)
-            return np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
+            return r * np.cos(phi), r * np.sin(phi)
 
-        start = disc(self.start_radius)
+        # The draws come in a fixed order: changing it changes every rollout.
+        sx, sy = disc(self.start_radius)
         z0 = -rng.uniform(*self.altitude, size=n)
-        pos = np.column_stack([start, z0])
         payload = rng.uniform(*self.payload_range, size=n)
         azimuth = rng.uniform(-np.pi, np.pi, size=n)
         speed = rng.uniform(*self.wind_speed, size=n)
-        wind_mean = np.column_stack([speed * np.cos(azimuth), speed * np.sin(azimuth), np.zeros(n)])
         k = self.gusts
         gust_scale = (0.3 + 0.2 * speed)[:, None, None]
         gust_amp = rng.normal(size=(n, k, 3)) * gust_scale * np.array([1.0, 1.0, 0.3])
-        targets = [np.column_stack([start + disc(self.target_radius), -rng.uniform(*self.altitude, size=n)]) for _ in range(2)]
-        up = np.broadcast_to(np.array([0.0, 0.0, -1.0]), (n, 3)).copy()
-        return UAVState(
-            pos=pos,
-            vel=np.zeros((n, 3)),
-            thrust_dir=up,
+        targets = []
+        for _ in range(2):
+            tx, ty = disc(self.target_radius)
+            targets.append(np.stack([sx + tx, sy + ty, -rng.uniform(*self.altitude, size=n)]))
+        yaw = rng.uniform(-np.pi, np.pi, size=n)
+        gust_freq = rng.uniform(0.05, 0.5, size=(n, k))
+        gust_phase = rng.uniform(-np.pi, np.pi, size=(n, k))
+        temperature = rng.uniform(*self.temperature_range, size=n)
+        up = np.zeros((3, n))
+        up[2] = -1.0
+        s = UAVState(
+            pos=np.stack([sx, sy, z0]).T,
+            vel=np.zeros((3, n)).T,
+            thrust_dir=up.T,
             thrust=(self.mass + payload) * G,
-            omega=np.zeros((n, 3)),
-            yaw=rng.uniform(-np.pi, np.pi, size=n),
+            omega=np.zeros((3, n)).T,
+            yaw=yaw,
             yaw_rate=np.zeros(n),
-            wind_mean=wind_mean,
-            gust_amp=gust_amp,
-            gust_freq=rng.uniform(0.05, 0.5, size=(n, k)),
-            gust_phase=rng.uniform(-np.pi, np.pi, size=(n, k)),
-            temperature=rng.uniform(*self.temperature_range, size=n),
+            wind_mean=np.stack([speed * np.cos(azimuth), speed * np.sin(azimuth), np.zeros(n)]).T,
+            gust_amp=np.ascontiguousarray(gust_amp.transpose(2, 1, 0)).transpose(2, 1, 0),
+            gust_freq=np.ascontiguousarray(gust_freq.T).T,
+            gust_phase=np.ascontiguousarray(gust_phase.T).T,
+            temperature=temperature,
             payload=payload,
             battery=np.ones(n),
-            target1=targets[0],
-            target2=targets[1],
-            reached=np.zeros((n, 2), dtype=bool),
+            target1=targets[0].T,
+            target2=targets[1].T,
+            reached=np.zeros((2, n), dtype=bool).T,
             t=np.zeros(n),
         )
+        s._gusts = self._gusts(s)
+        return s
 
     def step(self, s: UAVState, action: np.ndarray) -> UAVState:
-        action = np.clip(action, self.action_low, self.action_high)
-        v_cmd, r_cmd = action[:, :3], action[:, 3]
+        # Vectors as (3, n) rows: every line below is the equation in the module docstring, one
+        # component row at a time where components differ.
+        lo, hi = self.action_low, self.action_high
+        action = np.asarray(action, dtype=float)
+        v_cmd = np.ascontiguousarray(action[:, :3].T)  # clipped row by row: np.clip on (n, 4)
+        np.clip(v_cmd, lo[:3, None], hi[:3, None], out=v_cmd)  # with (4,) bounds is slow
+        r_cmd = np.clip(action[:, 3], lo[3], hi[3])
         m = self.mass + s.payload
         h = self.dt / self.substeps
-        pos, vel, d, thrust, yaw, r, battery, t = s.pos, s.vel, s.thrust_dir, s.thrust, s.yaw, s.yaw_rate, s.battery, s.t
-        omega = s.omega
-        for _ in range(self.substeps):
-            rho = self.air_density(pos[:, 2], s.temperature)
+        pos, vel, d, omega = _rows(s.pos), _rows(s.vel), _rows(s.thrust_dir), _rows(s.omega)
+        thrust, yaw, r, battery, t = s.thrust, s.yaw, s.yaw_rate, s.battery, s.t
+        r_temp = R_AIR * (s.temperature + 273.15)
+        g = self._gusts(s)
+        sin, cos, w = g.sin, g.cos, g.wind
+        for i in range(self.substeps):
+            if i:
+                w = _wind_rows(s, sin)
+            rho = self._density(pos[2], r_temp)
             # Velocity loop -> demanded specific force, tilt-limited about the vertical.
-            a_des = self.k_vel * (v_cmd - vel)
-            norm = np.linalg.norm(a_des, axis=1, keepdims=True)
-            a_des = a_des * np.minimum(1.0, self.max_accel / np.maximum(norm, 1e-12))
-            f = a_des - np.array([0.0, 0.0, G])
-            up = np.maximum(-f[:, 2], 0.1 * G)
-            horiz = np.linalg.norm(f[:, :2], axis=1)
+            a_des = v_cmd - vel
+            a_des *= self.k_vel
+            a_des *= np.minimum(1.0, self.max_accel / np.maximum(_norm(a_des), 1e-12))
+            up = np.maximum(-(a_des[2] - G), 0.1 * G)
+            horiz = _norm(a_des[:2])
             scale = np.minimum(1.0, self.tan_tilt * up / np.maximum(horiz, 1e-12))
-            f = np.column_stack([f[:, :2] * scale[:, None], -up])
-            f_norm = np.linalg.norm(f, axis=1)
-            d_des = f / f_norm[:, None]
+            f = np.empty_like(a_des)
+            np.multiply(a_des[:2], scale, out=f[:2])
+            np.negative(up, out=f[2])
+            f_norm = _norm(f)
+            d_des = f / f_norm
             t_max = self.t_max0 * rho / RHO0
             t_cmd = np.minimum(m * f_norm, t_max)
             # Attitude and thrust lags.
-            d_dot = (d_des - d) / self.tau_att
-            d_new = d + d_dot * h
-            d_new = d_new / np.linalg.norm(d_new, axis=1, keepdims=True)
+            d_dot = d_des - d
+            d_dot /= self.tau_att
+            d_new = d_dot * h
+            d_new += d
+            d_new /= _norm(d_new)
             r = r + (r_cmd - r) * (h / self.tau_yaw)
-            omega = np.cross(d, d_dot) + r[:, None] * np.array([0.0, 0.0, 1.0])
+            omega = np.empty_like(d)  # d x d_dot, plus the yaw rate about z
+            np.subtract(d[1] * d_dot[2], d[2] * d_dot[1], out=omega[0])
+            np.subtract(d[2] * d_dot[0], d[0] * d_dot[2], out=omega[1])
+            np.subtract(d[0] * d_dot[1], d[1] * d_dot[0], out=omega[2])
+            omega[2] += r
             d = d_new
             thrust = thrust + (t_cmd - thrust) * (h / self.tau_thrust)
-            yaw = (yaw + r * h + np.pi) % (2.0 * np.pi) - np.pi
+            yaw = _wrap(yaw + r * h)
             # Translation, with drag on the air-relative velocity.
-            v_rel = vel - self.wind(s, t)
-            drag = 0.5 * rho[:, None] * self.cda * np.linalg.norm(v_rel, axis=1, keepdims=True) * v_rel
-            acc = (thrust[:, None] * d - drag) / m[:, None] + np.array([0.0, 0.0, G])
-            vel = vel + acc * h
+            v_rel = vel - w
+            drag = 0.5 * rho * self.cda * _norm(v_rel) * v_rel
+            acc = thrust * d
+            acc -= drag
+            acc /= m
+            acc[2] += G
+            acc *= h
+            vel = vel + acc
             pos = pos + vel * h
             battery = battery - self._power(thrust, rho) * h / self.energy
             t = t + h
-        reached = s.reached | np.stack(
-            [np.linalg.norm(pos - s.target1, axis=1) < self.target_hit, np.linalg.norm(pos - s.target2, axis=1) < self.target_hit],
-            axis=1,
+            sin, cos = sin * g.cos_h + cos * g.sin_h, cos * g.cos_h - sin * g.sin_h
+        hit = np.empty((2, pos.shape[1]), dtype=bool)
+        np.less(_norm(pos - _rows(s.target1)), self.target_hit, out=hit[0])
+        np.less(_norm(pos - _rows(s.target2)), self.target_hit, out=hit[1])
+        hit |= s.reached.T
+        new = replace(
+            s,
+            pos=pos.T,
+            vel=vel.T,
+            thrust_dir=d.T,
+            thrust=thrust,
+            omega=omega.T,
+            yaw=yaw,
+            yaw_rate=r,
+            battery=battery,
+            reached=hit.T,
+            t=t,
         )
-        return replace(s, pos=pos, vel=vel, thrust_dir=d, thrust=thrust, omega=omega, yaw=yaw, yaw_rate=r,
-                       battery=battery, reached=reached, t=t)
+        new._gusts = g._replace(sin=sin, cos=cos, wind=_wind_rows(new, sin))
+        return new
 
     def observe(self, s: UAVState) -> np.ndarray:
-        return np.column_stack(
-            [s.pos, s.vel, s.thrust_dir, s.yaw, s.omega, self.wind(s, s.t), s.temperature, s.payload, s.battery,
-             s.target1, s.target2, s.reached]
-        )
+        out = np.empty((len(STATE_COLUMNS), len(s.t)))
+        out[0:3] = s.pos.T
+        out[3:6] = s.vel.T
+        out[6:9] = s.thrust_dir.T
+        out[9] = s.yaw
+        out[10:13] = s.omega.T
+        out[13:16] = self._wind_now(s)
+        out[16] = s.temperature
+        out[17] = s.payload
+        out[18] = s.battery
+        out[19:22] = s.target1.T
+        out[22:25] = s.target2.T
+        out[25:27] = s.reached.T
+        return out.T  # (n, n_state), a view of the column rows
 
     def done(self, s: UAVState) -> np.ndarray:
         return (s.battery <= 0.0) | (s.pos[:, 2] >= 0.0)
@@ -255,7 +403,9 @@ class UAVWindSim(BatchedSim):
         target 1 does not register as a sudden loss of distance to target 2.
         """
         goal, left = self._next_target(prev)
-        progress = np.linalg.norm(prev.pos - goal, axis=1) - np.linalg.norm(state.pos - goal, axis=1)
+        progress = np.linalg.norm(prev.pos - goal, axis=1) - np.linalg.norm(
+            state.pos - goal, axis=1
+        )
         bonus = 10.0 * (state.reached.sum(axis=1) - prev.reached.sum(axis=1))
         crash = 10.0 * (state.pos[:, 2] >= 0.0)
         return 0.1 * progress * left + bonus - crash

@@ -18,12 +18,22 @@ class GaussianPolicy(Policy):
         super().__init__(sim)
         self.std = np.asarray(std, dtype=float)
         if self.std.ndim and self.std.shape != (len(sim.action_columns),):
-            raise ValueError(f"std has {self.std.size} entries but the simulator has {len(sim.action_columns)} actions")
+            raise ValueError(
+                f"std has {self.std.size} entries but the simulator has {len(sim.action_columns)} actions"
+            )
 
     def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         n = obs.shape[0]
         if self.sim.discrete_actions:
             # No scale on a discrete space: the random policy is uniform over its actions.
             return rng.integers(0, self.sim.discrete_actions, size=(n, 1)).astype(float)
-        a = rng.normal(scale=self.std, size=(n, len(self.sim.action_columns)))
-        return np.clip(a, self.sim.action_low, self.sim.action_high)
+        # The same numbers as np.clip(rng.normal(scale=std, size=(n, k)), low, high), column by
+        # column: numpy broadcasts a (k,) scale or bound over (n, k) one short row at a time.
+        a = rng.standard_normal((n, len(self.sim.action_columns)))
+        std = np.broadcast_to(self.std, a.shape[1:])
+        low, high = self.sim.action_low, self.sim.action_high
+        for j in range(a.shape[1]):
+            col = a[:, j]
+            col *= std[j]
+            np.clip(col, low[j], high[j], out=col)
+        return a

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from symsweep.errors import SchemaError
 from symsweep.policies.sb3 import normalizer_path
@@ -143,21 +143,43 @@ def ensure_policies(cfgs: list[DictConfig]) -> None:
 
     A policy config with ``train: <recipe>`` says which recipe makes its file; an existing file
     is used as it is (it may be the user's own), so a sweep never retrains behind one's back.
+    Missing policies train side by side, one process each (``policy_training.workers`` at a
+    time): a training run uses one core, and the pusher's two policies then take the time of
+    one. ``policy_training.overrides`` are applied to every recipe (a smoke test's tiny budget).
     """
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
     from hydra import compose
 
-    done: set[str] = set()
+    todo: dict[str, DictConfig] = {}
     for cfg in cfgs:
         recipe, agent = cfg.policy.get("train"), cfg.policy.get("agent")
-        if not recipe or agent is None or Path(agent.path).exists() or str(agent.path) in done:
+        if not recipe or agent is None or Path(agent.path).exists() or str(agent.path) in todo:
             continue
-        train_cfg = compose("config", overrides=[f"+train={recipe}", f"paths.data={cfg.paths.data}"])
+        extra = list(cfg.policy_training.overrides)
+        train_cfg = compose("config", overrides=[f"+train={recipe}", f"paths.data={cfg.paths.data}", *extra])
         made = policy_files(Path(train_cfg.paths.data) / "policies" / f"{train_cfg.train.name}.zip")[0]
         if made.resolve() != Path(agent.path).resolve():
             raise SchemaError(f"policy {cfg.policy.name}: recipe {recipe!r} writes {made}, not {agent.path}")
         log.info("policy %s is missing: training it with recipe %s first", agent.path, recipe)
-        train_policy(train_cfg)
-        done.add(str(agent.path))
+        todo[str(agent.path)] = train_cfg
+    workers = int(cfgs[0].policy_training.workers) if cfgs else 1
+    if len(todo) == 1 or workers <= 1:
+        for train_cfg in todo.values():
+            train_policy(train_cfg)
+    elif todo:
+        with ProcessPoolExecutor(min(workers, len(todo)), mp_context=get_context("spawn")) as pool:
+            for path in pool.map(_train_container, [OmegaConf.to_container(c, resolve=True) for c in todo.values()]):
+                log.info("policy trained: %s", path)
+
+
+def _train_container(cfg: dict) -> Path:
+    """Process-pool entry: configs travel as plain containers."""
+    import logging as _logging
+
+    _logging.basicConfig(level=_logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    return train_policy(OmegaConf.create(cfg))
 
 
 def main(argv: list[str]) -> int:

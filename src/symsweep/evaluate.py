@@ -1,0 +1,96 @@
+"""``python -m symsweep.evaluate +experiment=<name>``: how well each of a sweep's policies does its task.
+
+A symmetry table says what a policy keeps of the physics; this says whether the policy is any
+good, by the simulator's own task measures (``BatchedSim.episode_metrics``: the UAV's
+target-reach rate, the pusher's success rate and final ball-to-target distance). Every
+(env, policy) pair of the experiment's grid is rolled out for ``evaluate.n_episodes`` fresh
+episodes, from a stream of its own (``seed``, "evaluate"), so the numbers are reproducible and
+independent of the sweep's data. Means come with a 95% interval (Wilson for rates, normal
+otherwise). Writes ``outputs/<experiment>/policies.{md,csv}``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+from rich.console import Console
+from rich.table import Table
+
+from symsweep.cli import run
+from symsweep.seeding import rng_for
+from symsweep.store import atomic_path
+from symsweep.systems import make_policy, make_sim
+from symsweep.verdict import wilson_interval
+
+
+def _summary(values: np.ndarray) -> tuple[float, float, float]:
+    """Mean and 95% interval: Wilson for 0/1 rates, normal for anything else."""
+    n = values.size
+    mean = float(values.mean())
+    if np.isin(values, (0.0, 1.0)).all():
+        lo, hi = wilson_interval(int(values.sum()), n, 0.95)
+        return mean, lo, hi
+    half = 1.96 * float(values.std(ddof=1)) / math.sqrt(n) if n > 1 else math.nan
+    return mean, mean - half, mean + half
+
+
+def evaluate(cfg: DictConfig) -> dict[str, tuple[float, float, float]]:
+    from symsweep.stages.rollout import simulate_rollout
+
+    sim = make_sim(cfg.env)
+    policy = make_policy(cfg.policy, sim)
+    n = int(cfg.evaluate.n_episodes)
+    ro = simulate_rollout(sim, policy, n, rng_for(int(cfg.seed), "evaluate"), int(cfg.data.rollout_batch), metrics=True)
+    return {k: _summary(np.asarray(v, dtype=float)) for k, v in ro.episode_metrics.items()}
+
+
+def main(argv: list[str]) -> int:
+    from symsweep.stages.train_policy import ensure_policies
+    from symsweep.sweep import expand, hydra_context
+
+    with hydra_context():
+        cfgs = expand(argv)
+        ensure_policies(cfgs)
+    seen: dict[tuple[str, str], DictConfig] = {}
+    for cfg in cfgs:
+        seen.setdefault((cfg.env.name, cfg.policy.name), cfg)
+    rows = []
+    for (env, policy), cfg in seen.items():
+        for metric, (mean, lo, hi) in evaluate(cfg).items():
+            rows.append({"env": env, "policy": policy, "metric": metric, "mean": mean, "ci_low": lo, "ci_high": hi,
+                         "n_episodes": int(cfg.evaluate.n_episodes)})
+    if not rows:
+        print("these systems have no task measures (BatchedSim.episode_metrics)")
+        return 0
+    experiment = cfgs[0].experiment_name
+    out = Path(cfgs[0].paths.outputs) / experiment
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    md = ["| env | policy | metric | mean | 95% interval | episodes |", "|---|---|---|---|---|---|"]
+    md += [f"| {r['env']} | {r['policy']} | {r['metric']} | {r['mean']:.3f} | [{r['ci_low']:.3f}, {r['ci_high']:.3f}] | "
+           f"{r['n_episodes']} |" for r in rows]
+    with atomic_path(out / "policies.csv") as tmp:
+        tmp.write_text(buf.getvalue())
+    with atomic_path(out / "policies.md") as tmp:
+        tmp.write_text("\n".join(md) + "\n")
+    table = Table(title=f"{experiment}: policies on their task")
+    for col in ("env", "policy", "metric", "mean", "95% interval"):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(r["env"], r["policy"], r["metric"], f"{r['mean']:.3f}", f"[{r['ci_low']:.3f}, {r['ci_high']:.3f}]")
+    console = Console()
+    console.print(table)
+    console.print(f"written: {out}/policies.{{md,csv}}")
+    return 0
+
+
+if __name__ == "__main__":
+    run(main, sys.argv[1:])
