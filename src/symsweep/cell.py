@@ -30,6 +30,9 @@ from symsweep.verdict import CONFOUNDED
 log = logging.getLogger(__name__)
 
 MATCHED = "@matched"
+#: The matched re-run's key variant: changes whenever the matching method does, so results of
+#: an older method are never reused. "cem": coarsened exact matching on the start.
+MATCHED_KEY = MATCHED + ":cem"
 
 
 @dataclass
@@ -85,7 +88,7 @@ def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list
         if not support:
             log.warning("%s: initial states differ but env %s declares no init_support to match on", cell_name(cfg), cfg.env.name)
             return summaries
-        mkey = cell_key(cfg, MATCHED)
+        mkey = cell_key(cfg, MATCHED_KEY)
         mdone = _finished(tracker, experiment_id, mkey, parent_id, cell_name(cfg, MATCHED))
         if mdone is not None:
             summaries.append(mdone)
