@@ -40,17 +40,20 @@ def test_diff_keys_cells_by_policy_too():
 def test_compare_two_real_sweeps_flags_the_verdict_that_gravity_breaks(workdir):
     from tests.conftest import run_cli
 
-    sweep = ["-m", "symsweep", "+experiment=quick", "transform=identity,reflect_y", "data.n_traj=1500",
-             "discriminator.max_epochs=15"]
+    # Small on purpose: without gravity the reflection is at chance but its interval too wide
+    # to call symmetric (inconclusive); gravity makes it plainly asymmetric.
+    sweep = ["-m", "symsweep", "+experiment=quick", "transform=identity,reflect_y", "data.n_traj=600",
+             "discriminator.max_epochs=10"]
     assert run_cli([*sweep, "-m"], workdir).returncode == 0
     r = run_cli(["-m", "symsweep.compare", "quick"], workdir)
     assert r.returncode == 2 and "only one sweep" in r.stderr
     # The same cells again, now with gravity along -y, which breaks the y reflection.
-    assert run_cli([*sweep, "env.sim.gravity=2.0", "-m"], workdir).returncode == 0
+    assert run_cli([*sweep, "env.sim.gravity=3.0", "-m"], workdir).returncode == 0
     r = run_cli(["-m", "symsweep.compare", "quick"], workdir)
     assert r.returncode == 1, r.stdout + r.stderr
     with open(workdir / "outputs/quick/compare.csv") as fh:
         rows = {row["transform"]: row for row in csv.DictReader(fh)}
     assert rows["reflect_y"]["change"] == "verdict"
+    assert rows["reflect_y"]["baseline_verdict"] != "asymmetric"
     assert rows["reflect_y"]["candidate_verdict"] == "asymmetric"
     assert "reflect_y" in (workdir / "outputs/quick/compare.md").read_text()

@@ -39,7 +39,8 @@ def test_dvc_repro_quick(tmp_path):
     env = {**os.environ, "CI": "true", "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     env.pop("MLFLOW_TRACKING_URI", None)
     run = lambda *a: subprocess.run(a, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)  # noqa: E731
-    for cmd in (["git", "init", "-q"], ["git", "add", "-A"]):
+    for cmd in (["git", "init", "-q"], ["git", "add", "-A"],
+                ["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "fresh clone"]):
         assert run(*cmd).returncode == 0
     r = run(DVC, "repro")
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
@@ -52,3 +53,6 @@ def test_dvc_repro_quick(tmp_path):
     again = run(DVC, "repro")
     assert again.returncode == 0
     assert "didn't change" in again.stdout or "up to date" in again.stdout, again.stdout
+    shown = run(DVC, "exp", "show", "--no-pager", "--md")
+    assert shown.returncode == 0, shown.stderr[-2000:]
+    assert "workspace" in shown.stdout and "experiment" in shown.stdout  # params.yaml's columns

@@ -1,7 +1,9 @@
-# Gaussian joint torques for the pusher: the same scale on both joints, so the policy is
-# invariant under every element of D4 (a reflection flips both torques' signs). A std of half
-# the torque limit keeps most draws below the +-1 N m clip.
+# Gaussian joint torques for the pusher, std 2 N m clipped to the +-1 N m limit: mostly
+# bang-bang, so the arm swings hard and hits the ball into the walls often enough (about a
+# quarter of the episodes) for the walls' asymmetry to show. Torques are invariant under
+# rotations about z and both flip sign under a reflection; an equal scale on both joints and
+# a clip to a symmetric box keep the policy invariant under all of D4 and every rotation.
 name: random
 agent:
   _target_: symsweep.policies.random.GaussianPolicy
-  std: 0.5
+  std: 2.0
