@@ -39,8 +39,8 @@ def test_twenty_parallel_cells_on_sqlite_all_log_without_lock_errors(workdir):
 
 
 def test_a_diverging_cell_is_recorded_failed_with_its_reason_and_marked_in_the_report(workdir):
-    # Adam with lr 1e30 blows the weights up: the loss overflows and training must stop.
-    r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=identity,c4", "discriminator.lr=1e30",
+    # Adam with lr 1e38 blows the weights up to float32 overflow: the loss is no longer finite.
+    r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=identity,c4", "discriminator.lr=1e38",
                  "experiment_name=diverge", *TINY, "-m"], workdir)
     assert r.returncode == 1, r.stdout[-2000:] + r.stderr[-2000:]
     assert "cell(s) failed" in r.stderr

@@ -171,8 +171,7 @@ def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(work
     random, rl1 and rl2 through rollout, transform, MLflow and the report."""
     from tests.conftest import read_table, run_cli
 
-    tiny_training = 'policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",' \
-                    '"train.hyperparams.n_steps=64","train.hyperparams.batch_size=128"]'
+    tiny_training = 'policy_training.overrides=["train.total_timesteps=512","train.n_envs=4"]'  # SAC and PPO
     r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity,c4", "data.n_traj=120",
                  "discriminator.max_epochs=2", tiny_training, "-m"], workdir)
     out = r.stdout + r.stderr
