@@ -13,9 +13,10 @@ def tracker(tmp_path):
     return Tracker(f"sqlite:///{tmp_path}/mlflow.db")
 
 
-def _cell(tracker, exp, parent, transform, seed, correct, n, verdict, status="FINISHED"):
-    tags = {"symsweep.cell_key": f"{transform}-{seed}", "symsweep.env": "billiard", "symsweep.policy": "random",
-            "symsweep.transform": transform, "symsweep.seed": str(seed)}
+def _cell(tracker, exp, parent, transform, seed, correct, n, verdict, status="FINISHED", config="a"):
+    tags = {"symsweep.cell_key": f"{transform}-{seed}-{config}", "symsweep.env": "billiard",
+            "symsweep.policy": "random", "symsweep.transform": transform, "symsweep.seed": str(seed),
+            "symsweep.pool_key": config}
     with tracker.cell_run(exp, parent, f"billiard/random/{transform}/seed{seed}", tags) as run:
         run.log(params={"verdict.margin": 0.05, "verdict.alpha": 0.01, "verdict.confidence": 0.95},
                 metrics={"test_accuracy": correct / n, "n_test": n, "init_accuracy": 0.5},
@@ -47,3 +48,16 @@ def test_seeds_pool_into_one_binomial_row_and_failures_are_marked(tracker):
     md, tex = to_markdown(list(rows.values())), to_latex(list(rows.values()))
     assert "**50.3±0.8**" in md and "✗" in md
     assert "\\textbf{50.3$\\pm$0.8}" in tex
+
+
+def test_a_cell_run_under_two_configurations_reports_the_latest_not_a_blend(tracker, caplog):
+    """A parent resumed with changed settings holds both: only the latest is pooled."""
+    exp = tracker.ensure_experiment("mixed")
+    parent = tracker.open_parent(exp, "k", "sweep mixed", {})
+    for seed in (0, 1):
+        _cell(tracker, exp, parent, "c4", seed, 780, 800, "asymmetric", config="old")
+    _cell(tracker, exp, parent, "c4", 0, 404, 800, "inconclusive", config="new")
+    with caplog.at_level("WARNING"):
+        (row,) = collate(tracker, parent)
+    assert row.n_test == 800 and row.n_seeds == 1 and row.accuracy == pytest.approx(404 / 800)
+    assert "billiard/random/c4 ran under 2 configurations" in caplog.text

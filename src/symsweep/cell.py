@@ -23,7 +23,7 @@ from symsweep.stages.discriminate import CellResult, matched_subset, run_tests
 from symsweep.stages.rollout import ensure_rollout
 from symsweep.stages.transform import Labelled, ensure_labelled, read_labelled
 from symsweep.systems import input_fingerprint, make_schema, plain
-from symsweep.tracking import CELL_KEY, PARENT_TAG, VERDICT, Tracker, tracking_uri
+from symsweep.tracking import CELL_KEY, PARENT_TAG, POOL_KEY, VERDICT, Tracker, tracking_uri
 from symsweep.transforms import Transform, parse_transform
 from symsweep.verdict import CONFOUNDED
 
@@ -51,8 +51,18 @@ def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
 
 def cell_key(cfg: DictConfig, variant: str = "") -> str:
     """A hash of everything that decides the cell's result (not where it is logged)."""
-    return content_hash(
-        {
+    return content_hash(_cell_content(cfg, variant))
+
+
+def pool_key(cfg: DictConfig) -> str:
+    """The cell key without the seed: cells that share it are repeats the report may pool."""
+    content = _cell_content(cfg, "")
+    del content["seed"]
+    return content_hash(content)
+
+
+def _cell_content(cfg: DictConfig, variant: str) -> dict:
+    return {
             "env": plain(cfg.env),
             "policy": plain(cfg.policy),
             "transform": cfg.transform.spec,
@@ -63,8 +73,7 @@ def cell_key(cfg: DictConfig, variant: str = "") -> str:
             "seed": int(cfg.seed),
             "inputs": input_fingerprint(cfg),
             "variant": variant,
-        }
-    )
+    }
 
 
 def run_cell(cfg: DictConfig, experiment_id: str, parent_id: str | None) -> list[CellSummary]:
@@ -130,6 +139,7 @@ def cell_tags(cfg: DictConfig, key: str, transform_name: str | None = None) -> d
         "symsweep.policy": cfg.policy.name,
         "symsweep.transform": transform_name or str(cfg.transform.spec),
         "symsweep.seed": str(cfg.seed),
+        POOL_KEY: pool_key(cfg),
     }
 
 

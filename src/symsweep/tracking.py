@@ -29,6 +29,7 @@ log = logging.getLogger(__name__)
 
 PARENT_TAG = "mlflow.parentRunId"
 CELL_KEY = "symsweep.cell_key"
+POOL_KEY = "symsweep.pool_key"  # the cell key without the seed: repeats share it
 SWEEP_KEY = "symsweep.sweep_key"
 ROLE = "symsweep.role"
 VERDICT = "symsweep.verdict"

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import logging
 import math
 import os
 from collections import defaultdict
@@ -27,9 +28,11 @@ from rich.console import Console
 from rich.table import Table
 
 from symsweep.store import atomic_path
-from symsweep.tracking import CELL_KEY, ERROR, Tracker, tracking_uri
+from symsweep.tracking import CELL_KEY, ERROR, POOL_KEY, Tracker, tracking_uri
 from symsweep.transforms import sort_key
 from symsweep.verdict import CONFOUNDED, FAILED, INCONCLUSIVE, SYMMETRIC, decide
+
+log = logging.getLogger(__name__)
 
 CONTRACT = ("env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict", "n_test")
 MARKS = {INCONCLUSIVE: "?", CONFOUNDED: "†", FAILED: "✗"}
@@ -64,6 +67,22 @@ def _latest_per_cell(runs: list) -> list:
     return list(best.values())
 
 
+def _one_configuration(cell: tuple[str, str, str], runs: list) -> list:
+    """The runs of the latest configuration of a cell: seeds of one configuration are repeats,
+    another configuration (a parent resumed with changed settings, or a grid over some other
+    parameter) is not, and pooling it in would blend two different results into one row."""
+    by_pool: dict[str, list] = defaultdict(list)
+    for r in runs:
+        by_pool[r.data.tags.get(POOL_KEY, "")].append(r)
+    if len(by_pool) == 1:
+        return runs
+    latest = max(by_pool.values(), key=lambda rs: max(r.info.start_time for r in rs))
+    log.warning("%s ran under %d configurations in this sweep; the table reports the latest (%d of %d runs). "
+                "Sweep other settings under separate experiment names to compare them.",
+                "/".join(cell), len(by_pool), len(latest), len(runs))
+    return latest
+
+
 def failed_cells(tracker: Tracker, parent_id: str) -> list[str]:
     return [r.info.run_name for r in _latest_per_cell(tracker.children(parent_id)) if r.info.status != "FINISHED"]
 
@@ -75,6 +94,7 @@ def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha
         groups[(t.get("symsweep.env", "?"), t.get("symsweep.policy", "?"), t.get("symsweep.transform", "?"))].append(r)
     rows = []
     for (env, policy, transform), runs in groups.items():
+        runs = _one_configuration((env, policy, transform), runs)
         ok = [r for r in runs if r.info.status == "FINISHED" and "n_test" in r.data.metrics]
         if not ok:
             err = next((r.data.tags.get(ERROR, "") for r in runs if r.data.tags.get(ERROR)), "not finished")
