@@ -100,17 +100,18 @@ def state(
 WALL, HIT = 0, 1  # the two constructed copies
 
 
-def scenario(sim: PusherSim, n_random: int = 10, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def scenario(sim: PusherSim, n_random: int = 20, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Constructed copies that surely bounce and hit, then random starts with random torques.
 
     * WALL: the arm folded away, the ball thrown at the +x wall at an angle, no torque.
     * HIT: the ball at rest in the path of link 2, full torque on the base joint.
-    * random: starts from the sim's own distribution, the ball thrown in a random direction,
-      Gaussian torques beyond the limits (so clipping is exercised too).
+    * random: starts from the sim's own distribution, the ball thrown in a random direction
+      (hard enough to reach a wall before it rolls to a stop), Gaussian torques beyond the
+      limits (so clipping is exercised too).
     """
     rng = np.random.default_rng(seed)
     random = sim.sample_initial(n_random, rng)
-    random[:, COL["ball_vx"] : COL["ball_vx"] + 2] = rng.normal(scale=0.4, size=(n_random, 2))
+    random[:, COL["ball_vx"] : COL["ball_vx"] + 2] = rng.normal(scale=0.8, size=(n_random, 2))
     init = np.vstack(
         [
             state(q1=0.9 * np.pi, q2=2.5, ball=(0.2, 0.1), ball_v=(0.8, 0.3)),
@@ -251,11 +252,15 @@ def test_ball_bounces_off_the_walls_and_stays_in_the_pen(pusher):
     sim, _, _, traj = pusher
     r = traj[0, :, COL["ball_r"]]
     ball = traj[:, :, COL["ball_x"] : COL["ball_x"] + 2]
-    assert np.all(np.abs(ball) <= sim.half_width - r[None, :, None] + 1e-3)
-    # The WALL copy: about the restitution (0.8 x 1.0) of the normal velocity comes back.
+    # Bullet resolves a contact by pushing the bodies apart after they overlap; a ball thrown
+    # at ~2 m/s moves 1 cm per physics step and dents the wall by up to 4 mm (measured 4.3).
+    assert np.all(np.abs(ball) <= sim.half_width - r[None, :, None] + 6e-3)
+    # The WALL copy: at most the restitution (0.8 x 1.0) of the normal velocity comes back; the
+    # step's rolling damping and the floor braking the ball's spin (it still turns the old way
+    # after the bounce) take more, measured 0.51.
     vx = traj[:, WALL, COL["ball_vx"]]
     t = int(np.argmax(vx < 0))
-    assert 0 < t < 10 and -0.85 < vx[t] / vx[t - 1] < -0.5
+    assert 0 < t < 10 and -0.8 < vx[t] / vx[t - 1] < -0.4
 
 
 def test_the_arm_pushes_the_ball(pusher):
@@ -426,6 +431,7 @@ def test_reward_telescopes_over_a_real_push():
     sim = PusherSim()
     init, actions = scenario(sim, n_random=0)
     init[HIT, COL["target_x"] : COL["target_x"] + 2] = (-0.2, 0.2)  # where the swept ball goes
+    actions[12:, HIT] = 0.0  # one swing: a second turn of the arm would hit the ball again
     s = sim.reset_to(init)
     first, total = s, np.zeros(init.shape[0])
     for a in actions:

@@ -167,11 +167,13 @@ def test_training_is_reproducible_from_the_recipe_seed(tmp_path):
 
 @pytest.mark.integration
 def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(workdir):
-    """From nothing: the sweep trains rl1 and rl2 (tiny budgets, in parallel), then runs
-    random, rl1 and rl2 through rollout, transform, MLflow and the report."""
+    """From nothing: the sweep trains rl1 and rl2 (tiny budgets, in parallel; each clones the
+    scripted pusher first), then runs random, the scripted pusher, rl1 and rl2 through rollout,
+    transform, MLflow and the report."""
     from tests.conftest import read_table, run_cli
 
-    tiny_training = 'policy_training.overrides=["train.total_timesteps=512","train.n_envs=4"]'  # SAC and PPO
+    tiny_training = ('policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",'
+                     '"train.pretrain.episodes=32","train.pretrain.epochs=1"]')
     r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity,c4", "data.n_traj=120",
                  "discriminator.max_epochs=2", tiny_training, "-m"], workdir)
     out = r.stdout + r.stderr
@@ -181,5 +183,55 @@ def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(work
         assert json.loads((workdir / f"data/policies/{name}.json").read_text())["timesteps"] >= 512
     assert "training it with recipe pusher_rl1" in out and "training it with recipe pusher_rl2" in out
     table = read_table(workdir / "outputs/pusher/table.csv")
-    assert {(p, t) for (_, p, t) in table} == {(p, t) for p in ("random", "rl1", "rl2") for t in ("identity", "c4")}
+    policies = ("random", "expert", "rl1", "rl2")
+    assert {(p, t) for (_, p, t) in table} == {(p, t) for p in policies for t in ("identity", "c4")}
     assert all(row["verdict"] != "failed" for row in table.values())
+
+
+PUSHER_TINY = ["+train=pusher_rl1", "train.total_timesteps=256", "train.n_envs=4", "train.hyperparams.n_steps=32",
+               "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=1", "train.pretrain.episodes=160",
+               "train.pretrain.epochs=30", "train.pretrain.batch_size=256"]
+
+
+def test_pretraining_clones_the_demonstrator_reproducibly(tmp_path):
+    """A pusher recipe starts PPO from a clone of the scripted pusher: the clone acts like it
+    (far closer than a fresh network), the record says so, and the recipe's seed fixes it all."""
+    import torch
+
+    from symsweep.envs.pusher import PusherSim
+    from symsweep.policies.push_expert import PushExpert
+    from symsweep.policies.sb3 import SB3Policy, load_model
+    from symsweep.stages.pretrain import demonstrations
+    from symsweep.stages.train_policy import train_policy
+
+    outs = [train_policy(_cfg(*PUSHER_TINY, f"paths.data={tmp_path / d}")) for d in ("a", "b")]
+    record = json.loads(outs[0].with_suffix(".json").read_text())
+    assert record["pretrain"]["demonstration_steps"] == 160 * 100
+    assert record["pretrain"]["expert"]["success"] > 0.2
+    a, b = (load_model(o, "PPO").policy.state_dict() for o in outs)
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0)
+    assert float(a["log_std"].max()) < -1.0  # PPO explores close to the demonstration
+
+    sim = PusherSim()  # held-out demonstrations, drawn as the fitted ones were (other seed)
+    expert = PushExpert(sim)
+    states, want, _, _ = demonstrations(sim, expert, 32, exec_noise=0.2, gamma=0.99, rng=np.random.default_rng(2))
+    clone = SB3Policy(sim, str(outs[0]), deterministic=True).act(states, np.random.default_rng(0))
+    fresh_cfg = _cfg(*PUSHER_TINY, f"paths.data={tmp_path / 'c'}", "train.pretrain.epochs=0")
+    fresh = SB3Policy(sim, str(train_policy(fresh_cfg)), deterministic=True).act(states, np.random.default_rng(0))
+    assert np.mean((clone - want) ** 2) < 0.8 * np.mean((fresh - want) ** 2)
+    sim.close()
+
+
+def test_pretraining_needs_an_actor_critic_and_an_importable_extractor(tmp_path):
+    from symsweep.stages.train_policy import train_policy
+
+    sac = _cfg(*PUSHER_TINY, f"paths.data={tmp_path}", "train.algo=SAC", "~train.hyperparams.n_steps",
+               "~train.hyperparams.n_epochs", "~train.hyperparams.gae_lambda", "~train.hyperparams.clip_range",
+               "~train.hyperparams.ent_coef")
+    with pytest.raises(SchemaError, match="Gaussian actor-critic"):
+        train_policy(sac)
+    bad = _cfg(*PUSHER_TINY, f"paths.data={tmp_path}",
+               "train.hyperparams.policy_kwargs.features_extractor_class=symsweep.nowhere.Features")
+    with pytest.raises(SchemaError, match="features_extractor_class: cannot import"):
+        train_policy(bad)

@@ -15,7 +15,10 @@ sim:
   link_lengths: [0.12, 0.12]
   max_torque: 1.0         # N m, both joints
   ball_radius: [0.02, 0.04]   # m, uniform per episode; mass ~ r^3
-  start_radius: 0.25      # ball and target start uniform in this disc (inside the pen)
+  start_radius: 0.15      # ball and target start uniform in this disc: well inside the arm's
+                          # reach (0.255 m), so every ball can be pushed from any side
+  ball_damping: 0.9       # the ball keeps 10% of its speed per second: it rolls to a stop
+                          # (on felt, say) instead of rattling round the pen for the whole episode
   success_distance: 0.05  # ball within this of the target counts as success
   max_batch: 64           # PyBullet clients alive at once (one per copy)
 schema:
@@ -37,7 +40,7 @@ schema:
     target: {kind: point, columns: [target_x, target_y]}
     tau1: {kind: angular_rate, columns: [tau1], feed: false}
     tau2: {kind: angular_rate, columns: [tau2], feed: false}
-# Ball and target start uniform in a disc of radius 0.25; matching keeps starts there.
+# Ball and target start uniform in a disc of radius 0.15; matching keeps starts there.
 init_support:
-  - {field: ball, disc: 0.25}
-  - {field: target, disc: 0.25}
+  - {field: ball, disc: 0.15}
+  - {field: target, disc: 0.15}

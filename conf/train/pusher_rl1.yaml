@@ -1,31 +1,45 @@
 # @package _global_
-# Pusher policy #1: SAC, which learns far more from each PyBullet step than PPO does (the
-# pusher simulates at ~5k steps/s, so samples, not updates, are what 20 minutes buys).
-# Reward: 10 x the ball's progress toward the target + the fingertip's progress toward the
-# ball - a small torque cost (src/symsweep/envs/pusher.py). 4 PyBullet copies per step.
+# Pusher policy #1: PPO fine-tuning of a policy cloned from the scripted pusher
+# (symsweep.policies.push_expert.PushExpert). From scratch, neither PPO nor SAC learnt to push
+# the ball anywhere in 20 minutes (they learnt to reach it); from the cloned start PPO has only
+# to refine a behaviour that already works. Reward: 10 x the ball's progress toward the target
+# + the fingertip's progress toward the ball - a small torque cost (src/symsweep/envs/pusher.py).
+# The policy reads the raw state through PusherFeatures (cos/sin of the angles, the ball
+# relative to the tip, the target relative to the ball), so observations are not normalised.
 #   python -m symsweep.train +train=pusher_rl1
 defaults:
   - override /env: pusher
 
 train:
   name: pusher_rl1
-  algo: SAC
+  algo: PPO
   seed: 0
   policy: MlpPolicy
-  n_envs: 4
-  total_timesteps: 1000000
-  max_minutes: 20           # wall-time cap on one core; whichever limit comes first stops training
-  normalize: {obs: true, reward: false}   # SAC wants the raw reward scale
+  n_envs: 32
+  total_timesteps: 2000000
+  max_minutes: 20           # wall time on one core, pretraining included; whichever limit comes first
+  normalize: {obs: false, reward: true}
+  pretrain:
+    expert: {_target_: symsweep.policies.push_expert.PushExpert}
+    episodes: 2000          # 200k demonstration steps
+    exec_noise: 0.2         # N m of Gaussian noise on the executed (not the recorded) torques
+    epochs: 20
+    batch_size: 1024
+    lr: 0.001
+    value_weight: 0.5
+    log_std: -1.6           # exploration noise PPO starts from (std 0.2 N m)
   hyperparams:
-    learning_starts: 5000
-    buffer_size: 300000
-    batch_size: 256
-    learning_rate: 0.0003
-    gamma: 0.98
-    tau: 0.005
-    train_freq: 1
-    gradient_steps: 1
-    policy_kwargs: {net_arch: [128, 128]}
+    n_steps: 128
+    batch_size: 1024
+    n_epochs: 5
+    learning_rate: 0.0001
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.1
+    ent_coef: 0.0
+    policy_kwargs:
+      net_arch: [256, 256]
+      features_extractor_class: symsweep.policies.features.PusherFeatures
   num_threads: 1
-  log_every: 50000
+  log_every: 100000
   force: false

@@ -15,7 +15,11 @@ Scene (SI units). Gravity is along -z and the ball rests on a floor (a plane at 
 * The ball: a sphere with radius drawn uniformly from ``ball_radius`` each episode and mass
   ``ball_density * 4/3 pi r^3``. It rolls with friction on the floor; linear and angular
   damping (the velocity keeps ``1 - ball_damping`` of itself per second) stand in for
-  rolling resistance. It bounces off the walls with restitution.
+  rolling resistance. It bounces off the walls with restitution. The default damping, 0.9,
+  is a ball on felt: pushed, it rolls to a stop within a second or so, which is what makes
+  pushing it to a target a task at all (at 0.3 a nudge sent it rattling round the pen for the
+  whole episode, and no controller, scripted or learnt, beat random); struck hard by a
+  swinging arm it still crosses the pen and bounces off the walls.
 * The pen: four walls perpendicular to x and y, with inner faces at ``+-half_width`` (half-
   spaces, so nothing can tunnel out). The arm (reach ``sum(link_lengths) + link_radius``)
   cannot touch the walls, so arm-wall and arm-floor collision pairs are filtered out.
@@ -62,7 +66,8 @@ of a physics step here).
 
 Initial states are invariant under every rotation about z and every reflection: q1 uniform on
 the circle, q2 uniform in ``+-elbow_range``, the arm at rest; ball and target uniform in a disc
-of radius ``start_radius`` (inside the pen's inscribed circle, so no ball starts in a wall),
+of radius ``start_radius`` (inside the pen's inscribed circle, so no ball starts in a wall;
+by default 0.15 m, so the fingertip can get behind the ball whichever way it must go),
 the ball at rest, and redrawn while it would overlap the arm (the rejection depends only on
 distances, so it keeps the distribution symmetric).
 
@@ -155,12 +160,12 @@ class PusherSim(BatchedSim):
         ball_density: float = 1000.0,
         ball_friction: float = 0.5,
         ball_restitution: float = 0.8,
-        ball_damping: float = 0.3,
+        ball_damping: float = 0.9,
         wall_restitution: float = 1.0,
         wall_friction: float = 0.5,
         arm_friction: float = 0.5,
         arm_restitution: float = 0.0,
-        start_radius: float = 0.25,
+        start_radius: float = 0.15,
         start_clearance: float = 0.01,
         success_distance: float = 0.05,
         reward_ball: float = 10.0,

@@ -88,14 +88,25 @@ def _train(cfg: DictConfig, out: Path, norm_path: Path) -> dict[str, Any]:
     sim = make_sim(cfg.env)
     venv = VecNormalize(BatchedVecEnv(sim, int(tc.n_envs), seed=seed), norm_obs=bool(tc.normalize.obs),
                         norm_reward=bool(tc.normalize.reward), gamma=float(plain(tc.hyperparams).get("gamma", 0.99)))
-    model = algo(str(tc.policy), venv, seed=seed, device="cpu", verbose=0, **plain(tc.hyperparams))
+    model = algo(str(tc.policy), venv, seed=seed, device="cpu", verbose=0, **_hyperparams(tc))
+    t_start = time.perf_counter()  # the wall-time budget covers pretraining too
+    cloned: dict[str, Any] | None = None
+    if tc.get("pretrain") is not None:
+        from symsweep.stages.pretrain import pretrain
+
+        demo_sim = make_sim(cfg.env)  # its own clients: the VecEnv's copies stay as they are
+        try:
+            cloned = pretrain(model, venv, demo_sim, tc.pretrain, seed, float(plain(tc.hyperparams).get("gamma", 0.99)))
+        finally:
+            if hasattr(demo_sim, "close"):
+                demo_sim.close()
 
     class Budget(BaseCallback):
         """Stops at ``max_minutes`` and logs episode reward and task metrics as it goes."""
 
         def __init__(self) -> None:
             super().__init__()
-            self.t0 = time.perf_counter()
+            self.t0 = t_start
             self.rewards: deque[float] = deque(maxlen=500)
             self.metrics: defaultdict[str, deque[float]] = defaultdict(lambda: deque(maxlen=500))
             self.returns = np.zeros(venv.num_envs)
@@ -135,7 +146,29 @@ def _train(cfg: DictConfig, out: Path, norm_path: Path) -> dict[str, Any]:
         "stopped_by": "max_minutes" if model.num_timesteps < int(tc.total_timesteps) else "total_timesteps",
         "last_episodes": {"return": float(np.mean(budget.rewards)) if budget.rewards else None,
                           **{k: float(np.mean(v)) for k, v in budget.metrics.items()}},
+        **({"pretrain": cloned} if cloned is not None else {}),
     }
+
+
+def _hyperparams(tc: DictConfig) -> dict[str, Any]:
+    """The algorithm's keyword arguments, with class names in ``policy_kwargs`` imported.
+
+    YAML can only name a class, so ``features_extractor_class: symsweep.policies.features.X``
+    is a dotted path here and a class for SB3 (which pickles it into the saved ``.zip``).
+    """
+    from hydra.utils import get_class
+
+    hp = plain(tc.hyperparams)
+    pk = dict(hp.get("policy_kwargs") or {})
+    for key in ("features_extractor_class", "activation_fn"):
+        if isinstance(pk.get(key), str):
+            try:
+                pk[key] = get_class(pk[key])
+            except Exception as e:
+                raise SchemaError(f"train.hyperparams.policy_kwargs.{key}: cannot import {pk[key]!r} ({e})") from e
+    if pk:
+        hp["policy_kwargs"] = pk
+    return hp
 
 
 def ensure_policies(cfgs: list[DictConfig]) -> None:
