@@ -265,3 +265,19 @@ def test_the_cache_key_follows_the_content():
         )
     assert rollout_key(base) == rollout_key(workers)  # where the batches ran changes nothing
     assert rollout_key(base) != rollout_key(batch)  # the batches (one stream each) change the data
+
+
+def test_held_random_actions_last_hold_steps_and_restart_with_each_batch():
+    """GaussianPolicy(hold=k) repeats each draw k steps; every batch starts with a fresh draw,
+    so batch b's actions do not depend on where batch b-1 stopped (workers stay interchangeable)."""
+    sim = BilliardSim()
+    trajs = simulate(sim, GaussianPolicy(sim, std=2.0, hold=3), 12, lambda b: np.random.default_rng(b), batch=6)
+    act = trajs.columns["fx0"].reshape(12, -1)  # trajectory-major, equal lengths
+    steps = np.arange(act.shape[1])
+    np.testing.assert_array_equal(act, act[:, 3 * (steps // 3)])  # each draw lasts 3 steps
+    assert np.all(act[:, 3::3] != act[:, 2:-1:3][:, : act[:, 3::3].shape[1]])  # then a new one
+    # Batch 1 alone, from its own stream, gives the same actions: nothing carried over.
+    alone = simulate(sim, GaussianPolicy(sim, std=2.0, hold=3), 6, lambda b: np.random.default_rng(1), batch=6)
+    np.testing.assert_array_equal(alone.columns["fx0"].reshape(6, -1), act[6:])
+    with pytest.raises(ValueError, match="at least 1"):
+        GaussianPolicy(sim, hold=0)

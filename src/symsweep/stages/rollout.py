@@ -184,6 +184,7 @@ def _run_batch(
     live = np.ones(n, dtype=bool)
     ends = _EpisodeMetrics(n, metrics)
     state = sim.reset(n, rng)
+    policy.reset(n, rng)
     for t in range(sim.horizon):
         obs = sim.observe(state)
         act = policy.act(obs, rng)
