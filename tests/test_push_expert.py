@@ -89,3 +89,28 @@ def test_pusher_features_refuse_another_observation_shape():
 
     with pytest.raises(ValueError, match="13 state columns"):
         PusherFeatures(Box(-1.0, 1.0, shape=(27,)))
+
+
+def test_c4_canonical_features_are_invariant_under_quarter_turns_only(expert_run):
+    """canonical='c4': a quarter turn of the state gives the same features (so the policy is
+    exactly C4-invariant); a reflection or an eighth of a turn does not."""
+    from gymnasium.spaces import Box
+
+    _, _, obs, _ = expert_run
+    states = obs.reshape(-1, obs.shape[-1])[::7]
+    f = PusherFeatures(Box(-np.inf, np.inf, shape=(len(STATE_COLUMNS),)), canonical="c4")
+
+    def feats(x: np.ndarray) -> torch.Tensor:
+        return f(torch.as_tensor(x, dtype=torch.float64).float())
+
+    base = feats(states)
+    for name in ("c4", "c2", "c4^3"):
+        moved = feats(g_obs(D4[name], states))
+        # Sector boundaries: a state whose heading is within rounding of a boundary may land on
+        # the other side once turned; those are the only ones allowed to differ.
+        same = torch.isclose(moved, base, atol=1e-4).all(dim=1)
+        assert same.float().mean() > 0.999, name
+    for g in (D4["reflect_x"], rot(np.pi / 4)):
+        assert not torch.isclose(feats(g_obs(g, states)), base, atol=1e-3).all(dim=1).any()
+    with pytest.raises(ValueError, match="canonical"):
+        PusherFeatures(Box(-np.inf, np.inf, shape=(len(STATE_COLUMNS),)), canonical="d4")

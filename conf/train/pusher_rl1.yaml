@@ -5,7 +5,8 @@
 # to refine a behaviour that already works. Reward: 10 x the ball's progress toward the target
 # + the fingertip's progress toward the ball - a small torque cost (src/symsweep/envs/pusher.py).
 # The policy reads the raw state through PusherFeatures (cos/sin of the angles, the ball
-# relative to the tip, the target relative to the ball), so observations are not normalised.
+# relative to the tip, the target relative to the ball, all in the frame of q1's quarter of the
+# pen), so observations are not normalised.
 #   python -m symsweep.train +train=pusher_rl1
 defaults:
   - override /env: pusher
@@ -40,6 +41,10 @@ train:
     policy_kwargs:
       net_arch: [256, 256]
       features_extractor_class: symsweep.policies.features.PusherFeatures
+      # Build in the quarter-turn symmetry the random-policy sweep finds in the physics: the
+      # state is turned into q1's canonical sector first, so the policy is exactly C4-invariant.
+      # Reflections are left to training, so whether they survive stays a finding.
+      features_extractor_kwargs: {canonical: c4}
   num_threads: 1
   log_every: 100000
   force: false
