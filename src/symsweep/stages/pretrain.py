@@ -43,6 +43,7 @@ def demonstrations(
     while done < episodes:
         n = min(batch, episodes - done)
         state = sim.reset(n, rng)
+        expert.reset(n, rng)
         obs, acts, rews = [], [], []
         for _ in range(sim.horizon):
             o = np.asarray(sim.observe(state), dtype=np.float64)
