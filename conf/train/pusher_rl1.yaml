@@ -1,8 +1,9 @@
 # @package _global_
 # Pusher policy #1: PPO fine-tuning of a policy cloned from the scripted pusher
 # (symsweep.policies.push_expert.PushExpert). From scratch, neither PPO nor SAC learnt to push
-# the ball anywhere in 20 minutes (they learnt to reach it); from the cloned start PPO has only
-# to refine a behaviour that already works. Reward: 10 x the ball's progress toward the target
+# the ball anywhere (they learnt to reach it: 20-minute runs on the earlier, livelier ball, and
+# 5-minute probes on this one); from the cloned start PPO has only to refine a behaviour that
+# already works. Reward: 10 x the ball's progress toward the target
 # + the fingertip's progress toward the ball - a small torque cost (src/symsweep/envs/pusher.py).
 # The policy reads the raw state through PusherFeatures (cos/sin of the angles, the ball
 # relative to the tip, the target relative to the ball, all in the frame of q1's quarter of the

@@ -1,8 +1,9 @@
 """A scripted pushing controller for the pusher: the demonstrator the RL policies start from.
 
-Pushing a ball with a torque-driven arm is hard to discover by trial and error: in the 20-minute
-budget PPO and SAC learn to reach the ball but not to push it anywhere in particular (the
-earlier policies ended no closer than random). So training starts from demonstrations: this
+Pushing a ball with a torque-driven arm is hard to discover by trial and error: from scratch,
+PPO and SAC learnt to reach the ball but not to push it anywhere in particular (20-minute runs
+on an earlier, livelier ball ended no closer than random; 5-minute probes on this one fared no
+better). So training starts from demonstrations: this
 controller's actions are cloned into the SB3 policy (``pretrain`` in ``stages/train_policy``)
 and PPO then fine-tunes that policy on the task's reward, the usual "RL from demonstrations".
 
