@@ -63,16 +63,16 @@ def pool_key(cfg: DictConfig) -> str:
 
 def _cell_content(cfg: DictConfig, variant: str) -> dict:
     return {
-            "env": plain(cfg.env),
-            "policy": plain(cfg.policy),
-            "transform": cfg.transform.spec,
-            "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k != "num_threads"},
-            "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
-            "verdict": plain(cfg.verdict),
-            "control": plain(cfg.control),
-            "seed": int(cfg.seed),
-            "inputs": input_fingerprint(cfg),
-            "variant": variant,
+        "env": plain(cfg.env),
+        "policy": plain(cfg.policy),
+        "transform": cfg.transform.spec,
+        "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k != "num_threads"},
+        "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
+        "verdict": plain(cfg.verdict),
+        "control": plain(cfg.control),
+        "seed": int(cfg.seed),
+        "inputs": input_fingerprint(cfg),
+        "variant": variant,
     }
 
 
