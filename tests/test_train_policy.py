@@ -235,3 +235,14 @@ def test_pretraining_needs_an_actor_critic_and_an_importable_extractor(tmp_path)
                "train.hyperparams.policy_kwargs.features_extractor_class=symsweep.nowhere.Features")
     with pytest.raises(SchemaError, match="features_extractor_class: cannot import"):
         train_policy(bad)
+
+
+def test_demonstrations_refuse_a_simulator_whose_episodes_end_early():
+    """CartPole falls over within a few dozen random steps: cloning past that would be wrong."""
+    from symsweep.policies.random import GaussianPolicy
+    from symsweep.stages.pretrain import demonstrations
+    from symsweep.systems import make_sim
+
+    sim = make_sim(_cfg("env=cartpole").env)
+    with pytest.raises(SchemaError, match="fixed-length episodes"):
+        demonstrations(sim, GaussianPolicy(sim), 8, exec_noise=0.0, gamma=0.99, rng=np.random.default_rng(0))

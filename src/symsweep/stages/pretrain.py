@@ -27,6 +27,7 @@ from omegaconf import DictConfig
 
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import SchemaError
+from symsweep.policies.base import Policy
 from symsweep.seeding import derive_seed
 from symsweep.systems import _instantiate
 
@@ -34,10 +35,14 @@ log = logging.getLogger(__name__)
 
 
 def demonstrations(
-    sim: BatchedSim, expert, episodes: int, exec_noise: float, gamma: float, rng: np.random.Generator,
+    sim: BatchedSim, expert: Policy, episodes: int, exec_noise: float, gamma: float, rng: np.random.Generator,
     batch: int = 64,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, float]]:
-    """(observations, clean expert actions, discounted returns-to-go, task metrics), stacked."""
+    """(observations, clean expert actions, discounted returns-to-go, task metrics), stacked.
+
+    Episodes run to the horizon: a simulator whose episodes can end early is refused, since
+    steps after the end would be cloned as if they were part of the task.
+    """
     obs_all, act_all, ret_all, metrics = [], [], [], {}
     done = 0
     while done < episodes:
@@ -50,7 +55,12 @@ def demonstrations(
             a = expert.act(o, rng)
             noisy = np.clip(a + exec_noise * rng.standard_normal(a.shape), sim.action_low, sim.action_high)
             nxt = sim.step(state, noisy)
-            obs.append(o), acts.append(a), rews.append(sim.reward(state, noisy, nxt))
+            obs.append(o)
+            acts.append(a)
+            rews.append(sim.reward(state, noisy, nxt))
+            if np.any(sim.done(nxt)):
+                raise SchemaError(f"train.pretrain records fixed-length episodes, but {type(sim).__name__} ended one "
+                                  "early; clone from a simulator without early termination")
             state = nxt
         ret = np.zeros(n)
         returns = np.empty((len(rews), n))
