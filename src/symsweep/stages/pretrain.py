@@ -23,13 +23,13 @@ from typing import Any
 
 import numpy as np
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import SchemaError
 from symsweep.policies.base import Policy
 from symsweep.seeding import derive_seed
-from symsweep.systems import _instantiate
+from symsweep.systems import make_policy
 
 log = logging.getLogger(__name__)
 
@@ -85,7 +85,7 @@ def pretrain(model, venv, sim: BatchedSim, pc: DictConfig, seed: int, gamma: flo
     if not isinstance(policy, ActorCriticPolicy) or not hasattr(policy, "log_std"):
         raise SchemaError("train.pretrain clones into a Gaussian actor-critic policy (PPO or A2C with a Box action "
                           f"space); {type(model).__name__} with {type(policy).__name__} is not one")
-    expert = _instantiate(pc.expert, sim=sim)
+    expert = make_policy(OmegaConf.create({"name": "demonstrator", "agent": pc.expert}), sim)
     rng = np.random.default_rng(derive_seed(seed, "pretrain"))
     obs, acts, rets, expert_metrics = demonstrations(
         sim, expert, int(pc.episodes), float(pc.exec_noise), gamma, rng

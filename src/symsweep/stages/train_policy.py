@@ -86,8 +86,9 @@ def _train(cfg: DictConfig, out: Path, norm_path: Path) -> dict[str, Any]:
     torch.set_num_threads(int(tc.get("num_threads", 1)))
     set_random_seed(seed)
     sim = make_sim(cfg.env)
+    gamma = float(plain(tc.hyperparams).get("gamma", 0.99))
     venv = VecNormalize(BatchedVecEnv(sim, int(tc.n_envs), seed=seed), norm_obs=bool(tc.normalize.obs),
-                        norm_reward=bool(tc.normalize.reward), gamma=float(plain(tc.hyperparams).get("gamma", 0.99)))
+                        norm_reward=bool(tc.normalize.reward), gamma=gamma)
     model = algo(str(tc.policy), venv, seed=seed, device="cpu", verbose=0, **_hyperparams(tc))
     t_start = time.perf_counter()  # the wall-time budget covers pretraining too
     cloned: dict[str, Any] | None = None
@@ -96,7 +97,7 @@ def _train(cfg: DictConfig, out: Path, norm_path: Path) -> dict[str, Any]:
 
         demo_sim = make_sim(cfg.env)  # its own clients: the VecEnv's copies stay as they are
         try:
-            cloned = pretrain(model, venv, demo_sim, tc.pretrain, seed, float(plain(tc.hyperparams).get("gamma", 0.99)))
+            cloned = pretrain(model, venv, demo_sim, tc.pretrain, seed, gamma)
         finally:
             if hasattr(demo_sim, "close"):
                 demo_sim.close()
