@@ -31,7 +31,7 @@ import pybullet as p
 
 from symsweep.envs.pusher import PusherSim
 from symsweep.policies.random import GaussianPolicy
-from symsweep.stages.rollout import simulate
+from symsweep.stages.simulate import simulate
 
 
 def rollout_rate(sim: PusherSim, policy: GaussianPolicy, batch: int, seed: int) -> float:

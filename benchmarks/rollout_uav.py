@@ -2,7 +2,7 @@
 
 All sides run the same physics (`symsweep.envs.uav_wind.UAVWindSim`). The batched sides go
 through symsweep's real rollout code, with the random policy and the recording of every row:
-one process (`symsweep.stages.rollout.simulate`, one batch of ``--batch``), and the rollout
+one process (`symsweep.stages.simulate.simulate`, one batch of ``--batch``), and the rollout
 stage's process pool (`symsweep.stages.rollout.rollout`, the same ``--batch`` trajectories
 cut into one batch per worker; the pool is started once, before the rounds, as a rollout of
 many batches pays its start once). The gymnasium side is `gymnasium.make("symsweep/UAVWind-v0")`,
@@ -26,7 +26,9 @@ import numpy as np
 import symsweep.envs  # noqa: F401 - registers symsweep/UAVWind-v0
 from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.policies.random import GaussianPolicy
-from symsweep.stages.rollout import rollout, rollout_pool, simulate
+from symsweep.stages.simulate import simulate
+from symsweep.stages.workers import rollout, rollout_pool
+from symsweep.systems import system
 
 STD = [3.0, 3.0, 1.0, 0.5]
 ALTITUDE = (400.0, 500.0)  # high enough not to land
@@ -60,8 +62,7 @@ def batched(batch: int, steps: int) -> float:
 def pooled(pool, workers: int, batch: int, steps: int) -> float:
     t0 = time.perf_counter()
     out = rollout(
-        env_cfg(steps),
-        POLICY_CFG,
+        system(env_cfg(steps), POLICY_CFG),
         batch,
         0,
         batch=-(-batch // workers),
@@ -103,8 +104,7 @@ def main() -> None:
     pool = rollout_pool(args.workers)
     # Start every worker (each imports symsweep), and let each build its sim once.
     rollout(
-        env_cfg(args.steps),
-        POLICY_CFG,
+        system(env_cfg(args.steps), POLICY_CFG),
         2 * args.workers,
         0,
         batch=2,

@@ -6,7 +6,7 @@
 import sys
 
 from symsweep.cli import run
-from symsweep.stages.report import main
+from symsweep.report import main
 
 if __name__ == "__main__":
     run(main, sys.argv[1:])

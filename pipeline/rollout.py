@@ -1,12 +1,25 @@
-"""DVC stage: rollout. A thin wrapper; the work is in symsweep.stages.rollout.
+"""DVC stage: rollout. Makes every rollout (or imported dataset) the experiment's sweep grid needs.
 
     python pipeline/rollout.py +experiment=quick [hydra overrides...]
+
+The config is resolved here, at the edge; the stage functions take the typed specs.
 """
 
 import sys
 
 from symsweep.cli import run
-from symsweep.stages.rollout import main
+from symsweep.stages.rollout import ensure_trajectories
+from symsweep.sweep import expand
+from symsweep.systems import resolve_source
+
+
+def main(argv: list[str]) -> int:
+    sources = {s.path: s for s in (resolve_source(cfg) for cfg in expand(argv))}
+    for _, source in sorted(sources.items()):
+        made = ensure_trajectories(source)
+        print(f"rollout: {made}")
+    return 0
+
 
 if __name__ == "__main__":
     run(main, sys.argv[1:])

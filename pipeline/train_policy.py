@@ -1,4 +1,4 @@
-"""DVC stage: train_policy. A thin wrapper; the work is in symsweep.stages.train_policy.
+"""DVC stage: train_policy. The same entry point as ``python -m symsweep.train``.
 
     python pipeline/train_policy.py +train=uav_rl [hydra overrides...]
 """
@@ -6,7 +6,7 @@
 import sys
 
 from symsweep.cli import run
-from symsweep.stages.train_policy import main
+from symsweep.train import main
 
 if __name__ == "__main__":
     run(main, sys.argv[1:])

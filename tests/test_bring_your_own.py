@@ -133,7 +133,7 @@ def test_schema_help_prints_a_skeleton(workdir):
     assert r.returncode == 0, r.stderr
     assert "obs_1: [-0.07, 0.07]" in r.stdout
     spec = yaml.safe_load(r.stdout)
-    from symsweep.schema import parse_schema
+    from symsweep.schema_parse import parse_schema
 
     assert [f.columns for f in parse_schema(spec["schema"]).fields] == [("obs_0",), ("obs_1",), ("action_0",)]
     missing = run_cli(["-m", "symsweep.schema", "NoSuchEnv-v0"], workdir)

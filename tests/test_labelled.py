@@ -10,11 +10,12 @@ from omegaconf import OmegaConf
 
 from symsweep.envs.billiard import BilliardSim
 from symsweep.errors import DataError
+from symsweep.labelled import TEST, TRAIN, VAL
 from symsweep.policies.random import GaussianPolicy
-from symsweep.schema import parse_schema
+from symsweep.schema_parse import parse_schema
 from symsweep.seeding import rng_for
-from symsweep.stages.rollout import simulate
-from symsweep.stages.transform import TEST, TRAIN, VAL, label_and_transform, read_labelled
+from symsweep.stages.simulate import simulate
+from symsweep.stages.transform import label_and_transform, read_labelled
 from symsweep.store import read_trajectories, write_trajectories
 from symsweep.trajectories import Trajectories
 from symsweep.transforms import parse_transform

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from symsweep.schema import parse_schema
-from symsweep.stages.discriminate import in_support, matched_subset
-from symsweep.stages.transform import Labelled
+from symsweep.labelled import Labelled
+from symsweep.schema_parse import parse_schema
+from symsweep.stages.matching import in_support, matched_subset
 from symsweep.trajectories import Trajectories
 
 SCHEMA = parse_schema({

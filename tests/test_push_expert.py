@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from symsweep.envs.pusher import STATE_COLUMNS, PusherSim
-from symsweep.policies.features import PusherFeatures
+from symsweep.policies.extractors import PusherFeatures
 from symsweep.policies.push_expert import PushExpert
 from symsweep.policies.random import GaussianPolicy
 from tests.test_pusher import D4, g_act, g_obs, rot

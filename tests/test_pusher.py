@@ -24,6 +24,8 @@ from gymnasium.utils.env_checker import check_env
 import symsweep.envs  # noqa: F401 - registers symsweep/Pusher-v0
 from symsweep.envs.pusher import STATE_COLUMNS, PusherSim, PusherState
 from symsweep.schema import wrap_angle
+from symsweep.stages.workers import rollout
+from symsweep.systems import system
 
 TOL = 1e-9
 STEPS = 50
@@ -203,8 +205,9 @@ def test_schema_transforms_columns_as_the_physics_does(pusher):
     """conf/env/pusher.yaml acts on the columns exactly like g_obs / g_act (to float32)."""
     from hydra import compose, initialize_config_dir
 
+    from symsweep.stages.rollout import check_columns
     from symsweep.sweep import config_dir
-    from symsweep.systems import check_columns, make_schema, make_sim
+    from symsweep.systems import make_schema, make_sim
     from symsweep.transforms import parse_transform
 
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
@@ -321,8 +324,6 @@ def test_pickles_without_clients_and_reconnects():
 
 def test_parallel_rollout_builds_the_sim_in_workers():
     """Spawned workers build the sim from its config: the same data as in one process."""
-    from symsweep.stages.rollout import rollout
-
     env = {
         "name": "pusher",
         "sim": {"_target_": "symsweep.envs.pusher.PusherSim", "horizon": 6, "max_batch": 3},
@@ -331,8 +332,8 @@ def test_parallel_rollout_builds_the_sim_in_workers():
         "name": "random",
         "agent": {"_target_": "symsweep.policies.random.GaussianPolicy", "std": 0.5},
     }
-    one = rollout(env, policy, n_traj=6, seed=0, workers=1)
-    two = rollout(env, policy, n_traj=6, seed=0, workers=2)
+    one = rollout(system(env, policy), n_traj=6, seed=0, workers=1)
+    two = rollout(system(env, policy), n_traj=6, seed=0, workers=2)
     assert os.getpid() not in two.batch_pids  # built and run in the workers
     for c in STATE_COLUMNS:
         np.testing.assert_array_equal(one.trajs.columns[c], two.trajs.columns[c])

@@ -11,21 +11,17 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
+from symsweep.containers import plain
 from symsweep.envs.billiard import BilliardSim
 from symsweep.policies.random import GaussianPolicy
 from symsweep.seeding import file_hash, rng_for
 from symsweep.stages import rollout as stage
-from symsweep.stages.rollout import (
-    batch_sizes,
-    ensure_rollout,
-    rollout,
-    rollout_key,
-    simulate,
-    simulate_rollout,
-)
+from symsweep.stages.rollout import ensure_rollout
+from symsweep.stages.simulate import batch_sizes, simulate, simulate_rollout
+from symsweep.stages.workers import rollout
 from symsweep.store import read_trajectories
 from symsweep.sweep import config_dir
-from symsweep.systems import make_policy, make_sim
+from symsweep.systems import make_policy, make_sim, resolve_source, rollout_key, system
 
 # A small UAV rollout with early ends (low starts and wild climb-rate commands fly some into
 # the ground) and episodes that reach the horizon; 5 batches of 9 or 8 (a pool of 2 gets 3 + 2).
@@ -80,8 +76,9 @@ def test_same_bytes_with_one_or_two_workers(tmp_path, monkeypatch):
     monkeypatch.setattr(stage, "rollout", spy)
     cfg1, cfg2 = _cfg(UAV, tmp_path / "w1", 1), _cfg(UAV, tmp_path / "w2", 2)
     assert rollout_key(cfg1) == rollout_key(cfg2)  # the number of workers does not change the data
-    (p1, k1), (p2, k2) = ensure_rollout(cfg1), ensure_rollout(cfg2)
-    assert k1 == k2 and p1.name == p2.name
+    s1, s2 = resolve_source(cfg1), resolve_source(cfg2)
+    p1, p2 = ensure_rollout(s1), ensure_rollout(s2)
+    assert s1.key == s2.key and p1.name == p2.name
     # this process, then a pool (which of its workers runs which batch is up to scheduling)
     assert pids[0] == [os.getpid()] * 5
     assert len(pids[1]) == 5 and os.getpid() not in pids[1]
@@ -95,7 +92,7 @@ def test_same_bytes_with_one_or_two_workers(tmp_path, monkeypatch):
         a.lengths.min() < a.lengths.max() == 14
     )  # some crashed, some flew the 40 steps (stride 3)
     # and a second call finds the file
-    assert ensure_rollout(cfg2) == (p2, k2)
+    assert ensure_rollout(s2) == p2
     assert len(pids) == 2
 
 
@@ -130,8 +127,8 @@ def test_two_workers_share_the_batches_and_agree_with_one(tmp_path):
         "name": "random",
         "agent": {"_target_": "symsweep.policies.random.GaussianPolicy", "std": 2.0},
     }
-    one = rollout(env(1), policy, 40, 7, batch=10, workers=1)
-    two = rollout(env(2), policy, 40, 7, batch=10, workers=2)
+    one = rollout(system(env(1), policy), 40, 7, batch=10, workers=1)
+    two = rollout(system(env(2), policy), 40, 7, batch=10, workers=2)
     assert one.batch_pids == [os.getpid()] * 4
     assert len(set(two.batch_pids)) == 2 and os.getpid() not in two.batch_pids
     _same(one.trajs, two.trajs)
@@ -140,7 +137,7 @@ def test_two_workers_share_the_batches_and_agree_with_one(tmp_path):
 
 def test_scheduling_does_not_matter(tmp_path):
     cfg = _cfg(UAV, tmp_path, 3)
-    args = (cfg.env, cfg.policy, 44, 5, 9, 3)
+    args = (system(cfg.env, cfg.policy), 44, 5, 9, 3)
     one = rollout(*args, workers=1)
     many = rollout(*args, workers=3)  # 5 batches over 3 processes: completion order varies
     _same(one.trajs, many.trajs)
@@ -180,7 +177,7 @@ def _reference_metrics(sim, policy, sizes, seed):
 
 def test_episode_metrics_per_trajectory_in_order(tmp_path):
     cfg = _cfg(UAV, tmp_path, 2)
-    out = rollout(cfg.env, cfg.policy, 44, 5, 9, 3, workers=2)
+    out = rollout(system(cfg.env, cfg.policy), 44, 5, 9, 3, workers=2)
     sim = make_sim(cfg.env)
     want = _reference_metrics(sim, make_policy(cfg.policy, sim), batch_sizes(44, 9), 5)
     assert set(out.episode_metrics) == {
@@ -198,7 +195,7 @@ def test_episode_metrics_per_trajectory_in_order(tmp_path):
     assert crashed.any() and (~crashed).any()
     assert np.all(out.trajs.lengths[~crashed] == 14)
     # the in-process rollout collects the same
-    inproc = rollout(cfg.env, cfg.policy, 44, 5, 9, 3, workers=1)
+    inproc = rollout(system(cfg.env, cfg.policy), 44, 5, 9, 3, workers=1)
     for k in want:
         np.testing.assert_array_equal(inproc.episode_metrics[k], out.episode_metrics[k])
 
@@ -222,11 +219,11 @@ def test_a_sim_without_metrics_is_asked_once_a_batch(monkeypatch):
 def test_a_worker_error_reaches_the_caller(tmp_path):
     cfg = _cfg(["env=billiard", "data.n_traj=20", "data.rollout_batch=10"], tmp_path, 2)
     env = {
-        **stage.plain(cfg.env),
-        "sim": {**stage.plain(cfg.env.sim), "_target_": "symsweep.envs.billiard.NoSuchSim"},
+        **plain(cfg.env),
+        "sim": {**plain(cfg.env.sim), "_target_": "symsweep.envs.billiard.NoSuchSim"},
     }
     with pytest.raises(Exception, match="NoSuchSim"):
-        rollout(env, cfg.policy, 20, 0, 10, workers=2, sim=BilliardSim())
+        rollout(system(env, cfg.policy), 20, 0, 10, workers=2, sim=BilliardSim())
 
 
 def _billiard_rollout(workers):
@@ -238,7 +235,7 @@ def _billiard_rollout(workers):
         "name": "random",
         "agent": {"_target_": "symsweep.policies.random.GaussianPolicy", "std": 2.0},
     }
-    out = rollout(env, policy, 30, 3, batch=10, workers=workers)
+    out = rollout(system(env, policy), 30, 3, batch=10, workers=workers)
     return out.trajs, out.batch_pids, os.getpid()
 
 

@@ -10,7 +10,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from symsweep.errors import SchemaError
-from symsweep.schema import parse_schema
+from symsweep.schema_parse import parse_schema
 
 
 def base_2d():

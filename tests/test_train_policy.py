@@ -74,8 +74,8 @@ def test_uav_reward_pays_for_progress_and_targets():
 
 def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp_path, caplog):
     from symsweep.policies.sb3 import SB3Policy
-    from symsweep.stages.train_policy import train_policy
     from symsweep.systems import make_sim
+    from symsweep.train import train_from_config as train_policy
 
     overrides = ["+train=uav_rl", f"paths.data={tmp_path}", "train.total_timesteps=512", "train.n_envs=4",
                  "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=1"]
@@ -111,7 +111,7 @@ def test_policy_file_and_its_statistics_are_inputs_of_the_cell(tmp_path):
 
 
 def test_unknown_algorithm_and_missing_recipe_are_clear_errors(tmp_path):
-    from symsweep.stages.train_policy import train_policy
+    from symsweep.train import train_from_config as train_policy
 
     with pytest.raises(SchemaError, match="train.algo 'NOPE'"):
         train_policy(_cfg("+train=uav_rl", f"paths.data={tmp_path}", "train.algo=NOPE"))
@@ -153,7 +153,7 @@ def test_training_is_reproducible_from_the_recipe_seed(tmp_path):
     import torch
 
     from symsweep.policies.sb3 import load_model
-    from symsweep.stages.train_policy import train_policy
+    from symsweep.train import train_from_config as train_policy
 
     tiny = ["+train=uav_rl", "train.total_timesteps=256", "train.n_envs=4", "train.hyperparams.n_steps=32",
             "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=2"]
@@ -202,7 +202,7 @@ def test_pretraining_clones_the_demonstrator_reproducibly(tmp_path):
     from symsweep.policies.push_expert import PushExpert
     from symsweep.policies.sb3 import SB3Policy, load_model
     from symsweep.stages.pretrain import demonstrations
-    from symsweep.stages.train_policy import train_policy
+    from symsweep.train import train_from_config as train_policy
 
     outs = [train_policy(_cfg(*PUSHER_TINY, f"paths.data={tmp_path / d}")) for d in ("a", "b")]
     record = json.loads(outs[0].with_suffix(".json").read_text())
@@ -224,7 +224,7 @@ def test_pretraining_clones_the_demonstrator_reproducibly(tmp_path):
 
 
 def test_pretraining_needs_an_actor_critic_and_an_importable_extractor(tmp_path):
-    from symsweep.stages.train_policy import train_policy
+    from symsweep.train import train_from_config as train_policy
 
     sac = _cfg(*PUSHER_TINY, f"paths.data={tmp_path}", "train.algo=SAC", "~train.hyperparams.n_steps",
                "~train.hyperparams.n_epochs", "~train.hyperparams.gae_lambda", "~train.hyperparams.clip_range",

@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from symsweep.errors import SchemaError, TransformError
-from symsweep.schema import parse_schema, wrap_angle
+from symsweep.schema import wrap_angle
+from symsweep.schema_parse import parse_schema
 from symsweep.transforms import parse_transform
 
 SETTINGS = settings(max_examples=60, deadline=None)

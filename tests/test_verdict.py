@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
+from statistics import NormalDist
 
 import pytest
 from hypothesis import given, settings
@@ -13,7 +14,6 @@ from symsweep.verdict import (
     ASYMMETRIC,
     INCONCLUSIVE,
     SYMMETRIC,
-    _z,
     binomial_sf,
     decide,
     wilson_interval,
@@ -22,9 +22,8 @@ from symsweep.verdict import (
 SETTINGS = settings(max_examples=80, deadline=None)
 
 
-def test_z_for_95_percent():
-    assert _z(0.95) == pytest.approx(1.959964, abs=1e-6)
-    assert _z(0.99) == pytest.approx(2.575829, abs=1e-6)
+def _z(confidence: float) -> float:
+    return NormalDist().inv_cdf(0.5 + confidence / 2)
 
 
 @pytest.mark.parametrize(

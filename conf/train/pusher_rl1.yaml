@@ -41,7 +41,7 @@ train:
     ent_coef: 0.0
     policy_kwargs:
       net_arch: [256, 256]
-      features_extractor_class: symsweep.policies.features.PusherFeatures
+      features_extractor_class: symsweep.policies.extractors.PusherFeatures
       # Build in the quarter-turn symmetry the random-policy sweep finds in the physics: the
       # state is turned into q1's canonical sector first, so the policy is exactly C4-invariant.
       # Reflections are left to training, so whether they survive stays a finding.

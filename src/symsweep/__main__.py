@@ -1,4 +1,4 @@
-"""``python -m symsweep``: the Hydra entry point. Thin: it only wires config to a cell.
+"""``python -m symsweep``: the Hydra entry point, the edge where a job's config becomes a cell.
 
     python -m symsweep +experiment=quick -m        # the quick billiard sweep
     python -m symsweep transform=c4 env=billiard   # one cell
@@ -8,37 +8,35 @@ from __future__ import annotations
 
 import logging
 import sys
+from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
+from symsweep.callbacks import sweep_info
+from symsweep.cell import Where, run_cell
+from symsweep.errors import SymsweepError
 from symsweep.sweep import config_dir
+from symsweep.systems import cell_key, cell_name, pool_key, resolve_cell
+from symsweep.tracking import PARENT_TAG, Tracker, cell_tags, tracking_uri
 
 log = logging.getLogger("symsweep")
 
 
 @hydra.main(version_base="1.3", config_path=str(config_dir()), config_name="config")
 def app(cfg: DictConfig) -> dict:
-    from pathlib import Path
-
-    from symsweep.callbacks import sweep_info
-    from symsweep.cell import cell_name, run_cell
-    from symsweep.errors import SymsweepError
-    from symsweep.tracking import Tracker, tracking_uri
-
     hc = HydraConfig.get()
     multirun = hc.mode == RunMode.MULTIRUN
     try:
         info = sweep_info(hc.sweep.dir) if multirun else {}
         if info:
-            experiment_id, parent = info["experiment_id"], info["parent_run_id"]
+            where = Where(Tracker(info["tracking_uri"]), info["experiment_id"], info["parent_run_id"])
         else:
             tracker = Tracker(tracking_uri(cfg.mlflow.tracking_uri))
-            experiment_id = tracker.ensure_experiment(cfg.experiment_name, Path(cfg.mlflow.artifact_root))
-            parent = None
-        summaries = run_cell(cfg, experiment_id, parent)
+            where = Where(tracker, tracker.ensure_experiment(cfg.experiment_name, Path(cfg.mlflow.artifact_root)), None)
+        summaries = run_cell(resolve_cell(cfg), where)
         for s in summaries:
             acc = f"{100 * s.accuracy:.1f}%" if s.accuracy is not None else "n/a"
             print(f"[symsweep] {s.name}: {s.verdict} ({acc}, {s.status})", flush=True)
@@ -60,10 +58,6 @@ def app(cfg: DictConfig) -> dict:
 
 def _record_failure(cfg: DictConfig, error: Exception) -> None:
     """Make sure a failure before the cell's run existed still shows up in MLflow."""
-    from symsweep.callbacks import sweep_info
-    from symsweep.cell import cell_key, cell_name, cell_tags
-    from symsweep.tracking import PARENT_TAG, Tracker
-
     info = sweep_info(HydraConfig.get().sweep.dir)
     if not info:
         return
@@ -73,7 +67,8 @@ def _record_failure(cfg: DictConfig, error: Exception) -> None:
             if r.data.tags.get(PARENT_TAG) == info["parent_run_id"]]
     if any(r.info.status == "FAILED" for r in runs):
         return  # the cell's own run already says why
-    tracker.record_failure(info["experiment_id"], info["parent_run_id"], cell_name(cfg), cell_tags(cfg, key), error)
+    tags = cell_tags(str(cfg.env.name), str(cfg.policy.name), str(cfg.transform.spec), int(cfg.seed), key, pool_key(cfg))
+    tracker.record_failure(info["experiment_id"], info["parent_run_id"], cell_name(cfg), tags, error)
 
 
 def main() -> None:

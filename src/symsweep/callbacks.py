@@ -18,14 +18,18 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hydra import compose
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.errors import SymsweepError
 from symsweep.seeding import content_hash
+from symsweep.stages.report import failed_cells, write_report
 from symsweep.store import atomic_path
 from symsweep.sweep import job_overrides
+from symsweep.systems import validate
 from symsweep.tracking import Tracker, tracking_uri
+from symsweep.train import ensure_policies
 
 log = logging.getLogger(__name__)
 
@@ -48,11 +52,6 @@ class SweepCallback(Callback):
             _stop(f"error: the sweep cannot start: {type(e).__name__}: {e}", 2)
 
     def _start(self, config: DictConfig) -> None:
-        from hydra import compose
-
-        from symsweep.cell import validate
-        from symsweep.stages.train_policy import ensure_policies
-
         params = OmegaConf.to_container(config.hydra.sweeper.params, resolve=True) if config.hydra.sweeper.get("params") else {}
         jobs = job_overrides(params, list(config.hydra.overrides.task))
         transforms, cfgs = set(), []
@@ -85,8 +84,6 @@ class SweepCallback(Callback):
         log.info("sweep %s: %d cells, MLflow experiment %r, parent run %s", config.experiment_name, len(jobs), config.experiment_name, parent)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from symsweep.stages.report import failed_cells, write_report
-
         info = sweep_info(config.hydra.sweep.dir)
         if not info:
             return

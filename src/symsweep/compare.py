@@ -16,8 +16,6 @@ changed, so the scheduler can alert on it; 0 otherwise.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import math
 import os
 import sys
@@ -25,12 +23,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
-from rich.table import Table
 
+from symsweep import tables
 from symsweep.cli import run
 from symsweep.errors import SymsweepError
 from symsweep.stages.report import Row, collate
-from symsweep.store import atomic_path
 from symsweep.tracking import Tracker, tracking_uri
 from symsweep.transforms import sort_key
 
@@ -94,24 +91,25 @@ def to_markdown(changes: list[Change], experiment: str, baseline: str, candidate
     if not changes:
         lines.append("Nothing changed.")
         return "\n".join(lines) + "\n"
-    lines.append("| env | policy | transform | change | baseline | candidate | Δ (pp) | threshold (pp) |")
-    lines.append("|---|---|---|---|---|---|---|---|")
-    for c in changes:
-        base = f"{_pct(c.baseline_accuracy)} {c.baseline_verdict}".strip()
-        cand = f"{_pct(c.candidate_accuracy)} {c.candidate_verdict}".strip()
-        delta = "" if math.isnan(c.delta) else f"{100 * c.delta:+.1f}"
-        lines.append(f"| {c.env} | {c.policy} | {c.transform} | **{c.change}** | {base} | {cand} | {delta} | "
-                     f"{_pct(c.threshold)} |")
+    header = ("env", "policy", "transform", "change", "baseline", "candidate", "Δ (pp)", "threshold (pp)")
+    lines.append(tables.markdown(header, ([c.env, c.policy, c.transform, f"**{c.change}**", _side(c, "baseline"),
+                                           _side(c, "candidate"), _delta(c), _pct(c.threshold)] for c in changes)))
     return "\n".join(lines) + "\n"
 
 
+def _side(c: Change, which: str) -> str:
+    return f"{_pct(getattr(c, which + '_accuracy'))} {getattr(c, which + '_verdict')}".strip()
+
+
+def _delta(c: Change) -> str:
+    return "" if math.isnan(c.delta) else f"{100 * c.delta:+.1f}"
+
+
 def to_csv(changes: list[Change]) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(COLUMNS)
-    for c in changes:
-        w.writerow([getattr(c, k) if not isinstance(getattr(c, k), float) else f"{getattr(c, k):.6g}" for k in COLUMNS])
-    return buf.getvalue()
+    def value(v: object) -> object:
+        return f"{v:.6g}" if isinstance(v, float) else v
+
+    return tables.csv_text(COLUMNS, ([value(getattr(c, k)) for k in COLUMNS] for c in changes))
 
 
 def compare(tracker: Tracker, experiment: str, outputs: Path, baseline: str | None = None,
@@ -131,19 +129,12 @@ def compare(tracker: Tracker, experiment: str, outputs: Path, baseline: str | No
     changes = diff(rows_a, rows_b)
     out = Path(outputs) / experiment
     n_cells = len({(r.env, r.policy, r.transform) for r in rows_a + rows_b})
-    md = to_markdown(changes, experiment, baseline, candidate, n_cells)
-    with atomic_path(out / "compare.md") as tmp:
-        tmp.write_text(md)
-    with atomic_path(out / "compare.csv") as tmp:
-        tmp.write_text(to_csv(changes))
+    tables.write_files(out, {"compare.md": to_markdown(changes, experiment, baseline, candidate, n_cells),
+                             "compare.csv": to_csv(changes)})
     console = console or Console()
-    table = Table(title=f"{experiment}: {candidate[:8]} vs {baseline[:8]}")
-    for col in ("cell", "change", "baseline", "candidate", "Δ pp"):
-        table.add_column(col)
-    for c in changes:
-        table.add_row(f"{c.env}/{c.policy}/{c.transform}", c.change,
-                      f"{_pct(c.baseline_accuracy)} {c.baseline_verdict}", f"{_pct(c.candidate_accuracy)} {c.candidate_verdict}",
-                      "" if math.isnan(c.delta) else f"{100 * c.delta:+.1f}")
+    table = tables.rich(f"{experiment}: {candidate[:8]} vs {baseline[:8]}", ("cell", "change", "baseline", "candidate", "Δ pp"),
+                        ([f"{c.env}/{c.policy}/{c.transform}", c.change, _side(c, "baseline"), _side(c, "candidate"),
+                          _delta(c)] for c in changes))
     console.print(table if changes else f"{experiment}: nothing changed between {baseline} and {candidate}")
     console.print(f"written: {out}/compare.{{md,csv}}")
     return changes

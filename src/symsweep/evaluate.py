@@ -11,8 +11,6 @@ otherwise). Writes ``outputs/<experiment>/policies.{md,csv}``.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import sys
 from pathlib import Path
@@ -20,12 +18,14 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 from rich.console import Console
-from rich.table import Table
 
+from symsweep import tables
 from symsweep.cli import run
 from symsweep.seeding import rng_for
-from symsweep.store import atomic_path
+from symsweep.stages.simulate import simulate_rollout
+from symsweep.sweep import expand, hydra_context
 from symsweep.systems import make_policy, make_sim
+from symsweep.train import ensure_policies
 from symsweep.verdict import wilson_interval
 
 
@@ -41,8 +41,6 @@ def _summary(values: np.ndarray) -> tuple[float, float, float]:
 
 
 def evaluate(cfg: DictConfig) -> dict[str, tuple[float, float, float]]:
-    from symsweep.stages.rollout import simulate_rollout
-
     sim = make_sim(cfg.env)
     policy = make_policy(cfg.policy, sim)
     n = int(cfg.evaluate.n_episodes)
@@ -51,9 +49,6 @@ def evaluate(cfg: DictConfig) -> dict[str, tuple[float, float, float]]:
 
 
 def main(argv: list[str]) -> int:
-    from symsweep.stages.train_policy import ensure_policies
-    from symsweep.sweep import expand, hydra_context
-
     with hydra_context():
         cfgs = expand(argv)
         ensure_policies(cfgs)
@@ -70,24 +65,17 @@ def main(argv: list[str]) -> int:
         return 0
     experiment = cfgs[0].experiment_name
     out = Path(cfgs[0].paths.outputs) / experiment
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    w.writeheader()
-    w.writerows(rows)
-    md = ["| env | policy | metric | mean | 95% interval | episodes |", "|---|---|---|---|---|---|"]
-    md += [f"| {r['env']} | {r['policy']} | {r['metric']} | {r['mean']:.3f} | [{r['ci_low']:.3f}, {r['ci_high']:.3f}] | "
-           f"{r['n_episodes']} |" for r in rows]
-    with atomic_path(out / "policies.csv") as tmp:
-        tmp.write_text(buf.getvalue())
-    with atomic_path(out / "policies.md") as tmp:
-        tmp.write_text("\n".join(md) + "\n")
-    table = Table(title=f"{experiment}: policies on their task")
-    for col in ("env", "policy", "metric", "mean", "95% interval"):
-        table.add_column(col)
-    for r in rows:
-        table.add_row(r["env"], r["policy"], r["metric"], f"{r['mean']:.3f}", f"[{r['ci_low']:.3f}, {r['ci_high']:.3f}]")
+    header = list(rows[0])
+    interval = [f"[{r['ci_low']:.3f}, {r['ci_high']:.3f}]" for r in rows]
+    md = tables.markdown(("env", "policy", "metric", "mean", "95% interval", "episodes"),
+                         ([r["env"], r["policy"], r["metric"], f"{r['mean']:.3f}", ci, r["n_episodes"]]
+                          for r, ci in zip(rows, interval, strict=True)))
+    tables.write_files(out, {"policies.csv": tables.csv_text(header, ([r[k] for k in header] for r in rows)),
+                             "policies.md": md + "\n"})
     console = Console()
-    console.print(table)
+    console.print(tables.rich(f"{experiment}: policies on their task", ("env", "policy", "metric", "mean", "95% interval"),
+                              ([r["env"], r["policy"], r["metric"], f"{r['mean']:.3f}", ci]
+                               for r, ci in zip(rows, interval, strict=True)), right=("mean",)))
     console.print(f"written: {out}/policies.{{md,csv}}")
     return 0
 

@@ -1,9 +1,19 @@
-"""Turn an env/policy config into live objects: the one place that calls ``instantiate``."""
+"""The edge between config and code: a cell's ``DictConfig`` resolved, once, into typed specs.
+
+This is the one module below the entry points that reads a cell's config, and the one place
+that calls ``instantiate``. :func:`validate` checks what can be checked without data (the
+callback runs it on every cell before a sweep starts); :func:`resolve_cell` turns one cell's
+config into the :class:`~symsweep.spec.CellSpec` every stage takes its inputs from. The cache
+keys are computed here too, from the same config, so a key always covers everything that
+decides the output it names.
+"""
 
 from __future__ import annotations
 
 import glob
+from collections.abc import Mapping
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -11,14 +21,40 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from symsweep.containers import plain
+from symsweep.discriminator import DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import DataError, SchemaError, SymsweepError
 from symsweep.policies.base import Policy
-from symsweep.schema import Schema, parse_schema
-from symsweep.seeding import file_hash
+from symsweep.policies.sb3 import normalizer_path
+from symsweep.schema import Schema
+from symsweep.schema_parse import parse_schema
+from symsweep.seeding import content_hash, file_hash
+from symsweep.spec import (
+    CellSpec,
+    DatasetSpec,
+    LabelSpec,
+    RolloutSpec,
+    Source,
+    System,
+    TestSpec,
+    VerdictSpec,
+)
+from symsweep.stages.rollout import ROLLOUT_SCHEME
+from symsweep.stages.transform import labelled_key
+from symsweep.tracking import run_name
+from symsweep.transforms import Transform, parse_transform
+
+MATCHED = "@matched"
+#: The matched re-run's key variant: changes whenever the matching method does, so results of
+#: an older method are never reused. "cem": coarsened exact matching on the start.
+MATCHED_KEY = MATCHED + ":cem"
 
 
-def _instantiate(cfg: DictConfig, **kwargs: Any) -> Any:
+# ---------------------------------------------------------------------- live objects
+
+
+def _instantiate(cfg: Any, **kwargs: Any) -> Any:
     """``instantiate``, but a SymsweepError raised inside keeps its own clear message."""
     try:
         return instantiate(cfg, **kwargs)
@@ -28,17 +64,47 @@ def _instantiate(cfg: DictConfig, **kwargs: Any) -> Any:
         raise
 
 
+def build_sim(sim_cfg: Mapping[str, Any]) -> BatchedSim:
+    """A simulator from its ``_target_`` config (an env config's ``sim``)."""
+    return _instantiate(sim_cfg)
+
+
+def build_policy(agent_cfg: Mapping[str, Any], sim: BatchedSim) -> Policy:
+    """A policy from its ``_target_`` config (a policy config's ``agent``), acting in ``sim``."""
+    return _instantiate(agent_cfg, sim=sim)
+
+
 def make_sim(env_cfg: DictConfig) -> BatchedSim:
-    return _instantiate(env_cfg.sim)
+    return build_sim(env_cfg.sim)
 
 
 def make_policy(policy_cfg: DictConfig, sim: BatchedSim) -> Policy:
+    return build_policy(_agent(policy_cfg), sim)
+
+
+def _agent(policy_cfg: Mapping[str, Any]) -> Mapping[str, Any]:
     if policy_cfg.get("agent") is None:
         raise SchemaError(
-            f"policy {policy_cfg.name!r} runs no policy, so it only goes with recorded data (env=parquet); "
+            f"policy {policy_cfg['name']!r} runs no policy, so it only goes with recorded data (env=parquet); "
             "pick a policy that acts, such as policy=random or policy=sb3"
         )
-    return _instantiate(policy_cfg.agent, sim=sim)
+    return policy_cfg["agent"]
+
+
+def system(env_cfg: Mapping[str, Any], policy_cfg: Mapping[str, Any]) -> System:
+    """The env and policy (configs or plain dicts) as factories that pickle by reference, so
+    each worker process builds its own."""
+    sim, agent = plain(env_cfg["sim"]), plain(_agent(policy_cfg))
+    return System(
+        env_name=str(env_cfg["name"]),
+        policy_name=str(policy_cfg["name"]),
+        make_sim=partial(build_sim, sim),
+        make_policy=partial(build_policy, agent),
+        key=content_hash([sim, agent]),
+    )
+
+
+# ---------------------------------------------------------------------- schema and validation
 
 
 def make_schema(env_cfg: DictConfig, policy_cfg: DictConfig | None = None) -> Schema:
@@ -74,6 +140,15 @@ def _env_schema(env_cfg: DictConfig) -> Schema:
     return parse_schema(spec, where=where)
 
 
+def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
+    """Everything that can be checked without data; raises SymsweepError with the reason."""
+    schema = make_schema(cfg.env, cfg.policy)
+    return schema, parse_transform(cfg.transform.spec, schema)
+
+
+# ---------------------------------------------------------------------- input files
+
+
 def input_files(cfg: DictConfig) -> list[Path]:
     """Files whose contents decide the data: a Parquet dataset, a policy's weights."""
     files: list[Path] = []
@@ -81,8 +156,6 @@ def input_files(cfg: DictConfig) -> list[Path]:
         files += dataset_files(cfg.env)
     agent = cfg.policy.get("agent")
     if agent is not None and agent.get("path"):
-        from symsweep.policies.sb3 import normalizer_path
-
         files += [Path(agent.path), normalizer_path(agent.path)]
     return files
 
@@ -100,24 +173,128 @@ def dataset_files(env_cfg: DictConfig) -> list[Path]:
     return files
 
 
-def check_columns(schema: Schema, available: tuple[str, ...], where: str) -> None:
-    """Every schema column must be something the simulator records."""
-    missing = [c for c in schema.columns if c not in available]
-    for c in missing:
-        kind, _, idx = c.partition("_")
-        if kind in ("obs", "action") and idx.isdigit():
-            size = sum(a.startswith(kind + "_") for a in available)
-            field = next(f.name for f in schema.fields if c in f.columns)
+# ---------------------------------------------------------------------- keys and names
+
+
+def rollout_key(cfg: DictConfig) -> str:
+    return content_hash(
+        {
+            "env": plain(cfg.env.sim),
+            "policy": plain(cfg.policy.agent),
+            "inputs": input_fingerprint(cfg),
+            "n_traj": int(cfg.data.n_traj),
+            "stride": int(cfg.data.get("stride", 1)),
+            "seed": int(cfg.seed),
+            # The batches (one random stream each) decide the content; the workers do not.
+            "batch": int(cfg.data.rollout_batch),
+            "scheme": ROLLOUT_SCHEME,
+        }
+    )
+
+
+def _rollout_path(cfg: DictConfig, key: str) -> Path:
+    return Path(cfg.paths.data) / "rollouts" / cfg.env.name / cfg.policy.name / f"seed{cfg.seed}-{key}.parquet"
+
+
+def cell_key(cfg: DictConfig, variant: str = "") -> str:
+    """A hash of everything that decides the cell's result (not where it is logged)."""
+    return content_hash(_cell_content(cfg, variant))
+
+
+def pool_key(cfg: DictConfig) -> str:
+    """The cell key without the seed: cells that share it are repeats the report may pool."""
+    content = _cell_content(cfg, "")
+    del content["seed"]
+    return content_hash(content)
+
+
+def _cell_content(cfg: DictConfig, variant: str) -> dict:
+    return {
+        "env": plain(cfg.env),
+        "policy": plain(cfg.policy),
+        "transform": cfg.transform.spec,
+        "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k != "num_threads"},
+        "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
+        "verdict": plain(cfg.verdict),
+        "control": plain(cfg.control),
+        "seed": int(cfg.seed),
+        "inputs": input_fingerprint(cfg),
+        "variant": variant,
+    }
+
+
+def cell_name(cfg: DictConfig, variant: str = "") -> str:
+    return run_name(str(cfg.env.name), str(cfg.policy.name), f"{cfg.transform.spec}{variant}", int(cfg.seed))
+
+
+# ---------------------------------------------------------------------- resolution
+
+
+def resolve_source(cfg: DictConfig) -> Source:
+    """Where a cell's trajectories come from: a simulated rollout, or recorded files."""
+    schema = make_schema(cfg.env)
+    if cfg.env.get("path"):
+        if cfg.policy.get("agent") is not None:
             raise SchemaError(
-                f"{where}: field {field!r} uses {kind} index {idx}, which is out of range: "
-                f"the {'observation' if kind == 'obs' else 'action'} has {size} entries (indices 0..{size - 1})"
+                f"env {cfg.env.name} replays recorded trajectories, so policy {cfg.policy.name!r} would never run; "
+                "use policy=recorded"
             )
-    if missing:
-        raise SchemaError(
-            f"{where}: schema names column(s) {', '.join(missing)}, which the simulator does not produce; "
-            f"it produces {', '.join(available)}"
+        t_column = cfg.env.get("t_column")
+        id_column = cfg.env.get("traj_id_column", "traj_id")
+        key = content_hash(
+            {"files": input_fingerprint(cfg), "columns": schema.columns, "t": t_column, "id": id_column}
         )
+        return DatasetSpec(
+            env_name=str(cfg.env.name), policy_name=str(cfg.policy.name), files=tuple(dataset_files(cfg.env)),
+            schema=schema, t_column=t_column, id_column=str(id_column), seed=int(cfg.seed), key=key,
+            path=_rollout_path(cfg, key),
+        )
+    key = rollout_key(cfg)
+    return RolloutSpec(
+        system=system(cfg.env, cfg.policy), schema=schema, n_traj=int(cfg.data.n_traj), seed=int(cfg.seed),
+        batch=int(cfg.data.rollout_batch), stride=int(cfg.data.get("stride", 1)),
+        workers=int(cfg.data.get("rollout_workers", 1)), key=key, path=_rollout_path(cfg, key),
+    )
 
 
-def plain(cfg: Any) -> Any:
-    return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: Transform) -> LabelSpec:
+    fractions = {k: float(v) for k, v in cfg.data.splits.items()}
+    key = labelled_key(source.key, schema, transform, int(cfg.seed), fractions)
+    safe = transform.spec.replace("+", "_then_")
+    path = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe / f"seed{cfg.seed}-{key}.parquet"
+    return LabelSpec(transform=transform, schema=schema, seed=int(cfg.seed), splits=fractions, key=key, path=path)
+
+
+def resolve_tests(cfg: DictConfig) -> TestSpec:
+    return TestSpec(
+        discriminator=DiscriminatorConfig(**plain(cfg.discriminator)),
+        verdict=VerdictSpec(float(cfg.verdict.margin), float(cfg.verdict.alpha), float(cfg.verdict.confidence)),
+        initial_state=bool(cfg.control.initial_state),
+        seed=int(cfg.seed),
+    )
+
+
+def resolve_cell(cfg: DictConfig) -> CellSpec:
+    """One cell's config as the typed spec its stages run on (validating it first)."""
+    schema, transform = validate(cfg)
+    source = resolve_source(cfg)
+    return CellSpec(
+        name=cell_name(cfg),
+        env_name=str(cfg.env.name),
+        policy_name=str(cfg.policy.name),
+        transform=str(cfg.transform.spec),
+        seed=int(cfg.seed),
+        source=source,
+        labels=resolve_labels(cfg, source, schema, transform),
+        test=resolve_tests(cfg),
+        matching=str(cfg.control.matching),
+        init_support=tuple(plain(cfg.env.get("init_support")) or ()),
+        key=cell_key(cfg),
+        matched_key=cell_key(cfg, MATCHED_KEY),
+        pool_key=pool_key(cfg),
+        params={
+            **{f"discriminator.{k}": v for k, v in plain(cfg.discriminator).items()},
+            **{f"verdict.{k}": v for k, v in plain(cfg.verdict).items()},
+        },
+        config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
+    )

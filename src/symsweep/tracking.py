@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -24,6 +25,9 @@ from typing import Any
 from mlflow.entities import Metric, Param, RunTag
 from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
+
+from symsweep.plots import learning_curve
+from symsweep.stages.discriminate import CellResult
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +39,20 @@ ROLE = "symsweep.role"
 VERDICT = "symsweep.verdict"
 ERROR = "symsweep.error"
 REUSED_FROM = "symsweep.reused_from"
-CELL_TAGS = ("env", "policy", "transform", "seed")
+#: What a cell is: the report groups its rows by these.
+ENV, POLICY, TRANSFORM, SEED = "symsweep.env", "symsweep.policy", "symsweep.transform", "symsweep.seed"
+#: The trajectory test's own verdict, and the initial-state control's (and its most telling field).
+TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init_verdict", "symsweep.init_field"
+
+
+def run_name(env: str, policy: str, transform: str, seed: int) -> str:
+    """A cell's run name."""
+    return f"{env}/{policy}/{transform}/seed{seed}"
+
+
+def cell_tags(env: str, policy: str, transform: str, seed: int, key: str, pool_key: str) -> dict[str, str]:
+    """The tags the report groups by, and the key that reruns look cells up by."""
+    return {CELL_KEY: key, ENV: env, POLICY: policy, TRANSFORM: transform, SEED: str(seed), POOL_KEY: pool_key}
 
 
 def tracking_uri(raw: str, root: Path | None = None) -> str:
@@ -224,3 +241,28 @@ class CellRun:
 
     def artifact(self, path: Path) -> None:
         _retry(self.tracker.client.log_artifact, self.run_id, str(path))
+
+    def log_result(self, result: CellResult, name: str, config_yaml: str) -> None:
+        """A cell's outcome: test metrics, verdict tags, curves, its config and learning curve."""
+        t, i, h = result.test, result.init, result.history
+        metrics = {
+            "test_accuracy": t.accuracy,
+            "ci_low": t.ci_low,
+            "ci_high": t.ci_high,
+            "p_value": t.p_value,
+            "n_test": t.n,
+            "n_train": result.n_train,
+            "best_epoch": h.best_epoch,
+        }
+        tags = {VERDICT: result.verdict, TEST_VERDICT: t.verdict}
+        if i is not None:
+            metrics.update(init_accuracy=i.accuracy, init_ci_low=i.ci_low, init_ci_high=i.ci_high, init_p_value=i.p_value)
+            tags[INIT_VERDICT] = i.verdict
+            tags[INIT_FIELD] = result.init_field
+        self.log(metrics=metrics, tags=tags,
+                 steps={"train_loss": h.train_loss, "val_loss": h.val_loss, "val_accuracy": h.val_accuracy})
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg_file = Path(tmp) / "config.yaml"
+            cfg_file.write_text(config_yaml)
+            self.artifact(cfg_file)
+            self.artifact(learning_curve(h, name, Path(tmp) / "learning_curve.png"))

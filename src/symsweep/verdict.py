@@ -21,10 +21,9 @@ symmetric.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
-import numpy as np
+from scipy.stats import binomtest
 
 SYMMETRIC, ASYMMETRIC, INCONCLUSIVE, CONFOUNDED, FAILED = (
     "symmetric",
@@ -50,44 +49,20 @@ class TestResult:
 
 
 def wilson_interval(correct: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval: well-behaved near 0 and 1, unlike the normal approximation."""
+    """The two-sided Wilson score interval: well-behaved near 0 and 1, unlike the normal one."""
     if n <= 0:
         return 0.0, 1.0
-    z = _z(confidence)
-    p = correct / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    ci = binomtest(int(correct), int(n), 0.5).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def binomial_sf(correct: int, n: int) -> float:
-    """Exact P(X >= correct) for X ~ Binomial(n, 1/2), summed in log space."""
+    """Exact P(X >= correct) for X ~ Binomial(n, 1/2): the one-sided p-value of a win."""
     if correct <= 0:
         return 1.0
     if correct > n:
         return 0.0
-    k = np.arange(correct, n + 1)
-    logs = (
-        math.lgamma(n + 1)
-        - np.array([math.lgamma(i + 1) + math.lgamma(n - i + 1) for i in k])
-        - n * math.log(2.0)
-    )
-    m = logs.max()
-    return float(min(1.0, math.exp(m) * np.exp(logs - m).sum()))
-
-
-def _z(confidence: float) -> float:
-    # Inverse normal CDF via bisection on erf: avoids a scipy dependency for one number.
-    target = 0.5 + confidence / 2
-    lo, hi = 0.0, 10.0
-    for _ in range(100):
-        mid = (lo + hi) / 2
-        if 0.5 * (1 + math.erf(mid / math.sqrt(2))) < target:
-            lo = mid
-        else:
-            hi = mid
-    return (lo + hi) / 2
+    return float(binomtest(int(correct), int(n), 0.5, alternative="greater").pvalue)
 
 
 def inside_margin(lo: float, hi: float, margin: float) -> bool:

@@ -1,13 +1,15 @@
 """Billiard: point masses in a square box with elastic walls, the exact-symmetry oracle.
 
-The box is centred at the origin with walls perpendicular to x and y, so without gravity the
-physics is exactly D4-symmetric: C2, C4 and the axis reflections map the box onto itself, and
-nothing else does. Gravity along -y leaves only the x reflection. Because the update is
-semi-implicit Euler with wall reflection by negation, D4 elements commute with a step
-bit-for-bit, which makes billiard the test oracle for the whole pipeline.
+Description: ``BilliardSim``, a batch of independent point masses in the box [-L, L]^2 with
+    elastic walls, pushed by the action forces, with optional gravity along -y.
+Action space: a force (fx, fy) per ball, clipped to ``+-max_force``.
+Observation space: position and velocity per ball (x, y, vx, vy).
+Rewards: none (the default zero); billiard is a symmetry oracle, not a task.
+Starting state: positions uniform in a disc of radius ``init_radius``, isotropic Gaussian
+    velocities.
+Episode end: after ``horizon`` steps.
 
-Balls do not collide with each other: each is an independent particle, which keeps the
-symmetry structure exactly that of the box.
+See docs/billiard.md for the scene, its symmetries and the sweep's findings.
 """
 
 from __future__ import annotations

@@ -1,94 +1,15 @@
 """Pusher: a planar two-link arm pushes a ball of random size to a target, in PyBullet.
 
-The paper's pusher robot (a modified reacher) with real contacts: PyBullet in DIRECT mode, one
-independent physics client per copy of the batch, stepped in a Python loop.
+Description: ``PusherSim``, the paper's pusher robot with real contacts in a square pen, one
+    PyBullet DIRECT client per copy of the batch, built so that it keeps D4 to rounding.
+Action space: the base and elbow torques ``tau1``, ``tau2`` in N m, clipped to ``+-max_torque``.
+Observation space: the 13 ``STATE_COLUMNS`` (joint angles and rates, fingertip, ball position,
+    velocity and radius, target).
+Rewards: ball progress to the target, fingertip progress to the ball, minus a torque cost.
+Starting state: invariant under every rotation about z and every reflection.
+Episode end: always at ``horizon``; success (ball near the target) is read at the end.
 
-Scene (SI units). Gravity is along -z and the ball rests on a floor (a plane at z = 0).
-
-* The arm: a fixed base at the origin and two links, capsules of ``link_lengths`` and
-  ``link_radius`` whose axes lie at ``link_height``, low enough to hit any ball and clear of
-  the floor. Both joints are revolute about z and torque-driven (see Actions);
-  ``joint_damping`` is viscous friction in the joints (PyBullet applies it explicitly, once
-  per physics step, so it must stay well below link inertia / step, or the joints blow up).
-  The elbow has no joint limit and the arm no self-collision (the links may pass over each
-  other), so nothing in the arm singles out a direction.
-* The ball: a sphere with radius drawn uniformly from ``ball_radius`` each episode and mass
-  ``ball_density * 4/3 pi r^3``. It rolls with friction on the floor; linear and angular
-  damping (the velocity keeps ``1 - ball_damping`` of itself per second) stand in for
-  rolling resistance. It bounces off the walls with restitution. The default damping, 0.9,
-  is a ball on felt: pushed, it rolls to a stop within a second or so, which is what makes
-  pushing it to a target a task at all (at 0.3 a nudge sent it rattling round the pen for the
-  whole episode, and no controller, scripted or learnt, beat random); struck hard by a
-  swinging arm it still crosses the pen and bounces off the walls.
-* The pen: four walls perpendicular to x and y, with inner faces at ``+-half_width`` (half-
-  spaces, so nothing can tunnel out). The arm (reach ``sum(link_lengths) + link_radius``)
-  cannot touch the walls, so arm-wall and arm-floor collision pairs are filtered out.
-* The target: a point, not a body.
-
-Symmetry. With the base at the origin and the walls perpendicular to x and y, the physics is
-symmetric under D4 (C2, C4 and the reflections in x, y and the diagonals) and nothing else: a
-45 degree turn moves the walls. The scene is built so that PyBullet keeps that symmetry to
-rounding (about 1e-12 over 60 steps with wall bounces and arm hits; see tests/test_pusher.py):
-
-* every contact the ball makes has a closed form in Bullet (sphere-plane for the floor and
-  walls, sphere-capsule for the links); boxes would go through GJK, whose iterates depend on
-  the orientation of the frame;
-* the solver always runs ``solver_iterations`` iterations (``solverResidualThreshold=0``).
-  PyBullet's default stops once the residual falls below 1e-7, and whether a transformed copy
-  stops one iteration earlier is decided by rounding; that alone broke C4 and the axis
-  reflections by up to 1e-1 after a few arm-ball contacts;
-* the ball's contacts carry no speculative points (``contactProcessingThreshold=0``): stale
-  points of a rolling ball make its contacts degenerate, which amplified rounding to ~1e-8;
-* friction is Bullet's implicit cone, damping is isotropic, links are round about their axes.
-
-State columns (``state_columns``, 13 floats; the paper counts 14 without listing them):
-
-==========  ==============================================================================
-q1          base joint angle: the absolute angle of link 1 from the x axis, rad, in [-pi, pi)
-q2          elbow angle: link 2 relative to link 1, rad, in [-pi, pi)
-dq1, dq2    the joint velocities, rad/s
-tip_x/y     fingertip, the end of link 2's axis, m: a function of q1, q2, for convenience
-ball_x/y    ball centre in the plane, m (its height, about its radius, is not observed)
-ball_vx/vy  ball velocity in the plane, m/s
-ball_r      ball radius, m: fixed within an episode
-target_x/y  target position, m: fixed within an episode
-==========  ==============================================================================
-
-Actions (``action_columns``): ``tau1``, ``tau2``, the base and elbow torques in N m, clipped to
-``+-max_torque`` and held for the ``substeps`` physics steps of an env step. With
-``actuation="torque"`` they are PyBullet TORQUE_CONTROL torques, which PyBullet clears after
-every physics step, so they are set again before each substep. The default,
-``actuation="motor"``, applies the same torque as a velocity motor that aims at an unreachable
-speed in the torque's direction with force limit ``|tau|``: it always saturates, so it applies
-exactly ``tau``, and it lasts until the next command, so it takes one PyBullet call per env step
-rather than one per substep (the two agree to ~1e-14; each PyBullet call costs about a fifth
-of a physics step here).
-
-Initial states are invariant under every rotation about z and every reflection: q1 uniform on
-the circle, q2 uniform in ``+-elbow_range``, the arm at rest; ball and target uniform in a disc
-of radius ``start_radius`` (inside the pen's inscribed circle, so no ball starts in a wall;
-by default 0.15 m, so the fingertip can get behind the ball whichever way it must go),
-the ball at rest, and redrawn while it would overlap the arm (the rejection depends only on
-distances, so it keeps the distribution symmetric).
-
-Task. :meth:`PusherSim.reward` pays for progress of the ball toward the target, a little for
-progress of the fingertip toward the ball, and charges a small torque cost.
-:meth:`PusherSim.episode_metrics` reports success (ball within ``success_distance`` of the
-target) and the final distance. Episodes always run to ``horizon`` (no early end on success),
-so every trajectory has the same length and success is read at the end.
-
-Clients. The sim opens no client in ``__init__``: it connects lazily on the first reset, one
-client per copy up to ``max_batch``, builds the scene once per client and reuses it. A reset
-re-poses the arm, zeroes its motors and replaces the ball (a new radius needs a new collision
-shape; removing the old ball also drops its contact manifolds, so nothing leaks from one
-episode into the next: a reused client gives bit-identical trajectories to a fresh one).
-PyBullet refuses to free a collision shape once used (about 3.5 kB each), so a client is
-swapped for a fresh one after ``rebuild_every`` episodes. Pickling drops the clients, so a sim
-can be sent to worker processes; a process that inherits clients by fork opens its own.
-
-State objects. PyBullet steps in place, so only the latest state a sim returned is live;
-stepping an older one raises. Each state carries its own observation array, so ``reward``
-compares ``prev`` with ``state`` without touching the clients.
+See docs/pusher.md for the scene, its symmetries and the sweep's findings.
 """
 
 from __future__ import annotations

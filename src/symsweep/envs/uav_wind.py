@@ -1,43 +1,15 @@
-"""UAV in wind: a batched quadrotor flying in gusty wind, in the paper's vehicle frame.
+"""UAV in wind: a batched quadrotor flying in gusty wind, in the paper's vehicle frame (NED).
 
-Frame: x north, y east, z down (NED). Gravity acts along +z and the ground is z = 0.
+Description: ``UAVWindSim``, a quadrotor with an inner-loop controller, drag relative to gusty
+    wind, and air density set by temperature and altitude; gravity along +z, ground at z = 0.
+Action space: a world-frame velocity setpoint and a yaw-rate setpoint (``action_columns``).
+Observation space: the 27 ``STATE_COLUMNS`` (position, velocity, thrust axis, yaw, angular
+    velocity, wind, temperature, payload, battery, two targets, two reached-flags).
+Rewards: progress toward the next target, a bonus per target reached, a penalty for crashing.
+Starting state: uniform in a disc, random altitude, wind, temperature and payload, two targets.
+Episode end: the battery is empty or the vehicle reaches the ground.
 
-Vehicle. The state is position, velocity, the unit thrust axis ``d`` (pointing "up", -z, in
-hover), the collective thrust ``T``, and yaw with its rate. An inner-loop controller tracks the
-high-level commands: a world-frame velocity setpoint (3) and a yaw-rate setpoint (1).
-
-* The velocity loop asks for ``a_des = K_v (v_cmd - v)``, clipped in norm. It turns that into a
-  specific-force demand ``a_des - g e_z``, tilt-limited around the vertical, which gives a
-  thrust axis and magnitude. Thrust is capped by air density: the rotors lose lift in thin air.
-* The attitude loop turns ``d`` toward the demanded axis with time constant ``tau_att``. Thrust
-  follows its demand with ``tau_thrust``.
-* Translation: ``m dv/dt = T d + m g e_z - 1/2 rho CdA |v - w| (v - w)``. Drag acts on the
-  velocity relative to the air, so wind pushes the vehicle and the P-controller never fully
-  cancels it.
-
-Randomised per episode, each draw independent of the axes:
-* wind: azimuth uniform on the circle, magnitude uniform, plus gusts, a sum of sinusoids with
-  isotropic horizontal amplitude vectors;
-* temperature, which sets air density ``rho = p(h) / (R T)`` (so it changes thrust and drag);
-* payload mass;
-* start altitude.
-
-Mission. Starts are uniform in a disc inside the 500 x 500 m zone. There are two targets,
-uniform in a disc around the start, at random altitudes; the task is to fly through target 1
-and then target 2 (within ``target_hit`` metres). The flags ``reached1``/``reached2`` are
-observed, so a policy knows which target is next. The battery drains with
-momentum-theory rotor power ``T^1.5 / sqrt(2 rho A)``, sized so that hover lasts about 60 s.
-An episode ends when the battery is empty or the vehicle reaches the ground.
-
-Gusts are a deterministic function of hidden state (amplitude vectors, frequencies, phases)
-and time, so a step needs no random numbers. That makes exact equivariance tests possible:
-transform the whole state, simulate, and compare. (A step turns the phases' sines and cosines
-by the rotation through ``2 pi f h`` rather than calling ``sin`` afresh, which would be a third
-of a step's cost; the two agree to ~1e-11 over an episode, mostly the rounding in ``t``.)
-
-Speed: a step works on (3, n) component rows (the state's (n, 3) vectors are views of them),
-about a hundred whole-array numpy operations and no Python loop over vehicles: ~2 ms for 10k
-vehicles on one core.
+See docs/uav.md for the scene, its symmetries and the sweep's findings.
 """
 
 from __future__ import annotations

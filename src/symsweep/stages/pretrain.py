@@ -23,13 +23,13 @@ from typing import Any
 
 import numpy as np
 import torch
-from omegaconf import DictConfig, OmegaConf
+from stable_baselines3.common.policies import ActorCriticPolicy
 
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import SchemaError
 from symsweep.policies.base import Policy
 from symsweep.seeding import derive_seed
-from symsweep.systems import make_policy
+from symsweep.spec import PretrainSpec
 
 log = logging.getLogger(__name__)
 
@@ -77,18 +77,16 @@ def demonstrations(
     return np.concatenate(obs_all), np.concatenate(act_all), np.concatenate(ret_all), summary
 
 
-def pretrain(model, venv, sim: BatchedSim, pc: DictConfig, seed: int, gamma: float) -> dict[str, Any]:
-    """Clone ``pc.expert`` into ``model.policy`` (an SB3 ActorCriticPolicy); returns a record."""
-    from stable_baselines3.common.policies import ActorCriticPolicy
-
+def pretrain(model, venv, sim: BatchedSim, pc: PretrainSpec, seed: int, gamma: float) -> dict[str, Any]:
+    """Clone ``pc``'s expert into ``model.policy`` (an SB3 ActorCriticPolicy); returns a record."""
     policy = model.policy
     if not isinstance(policy, ActorCriticPolicy) or not hasattr(policy, "log_std"):
         raise SchemaError("train.pretrain clones into a Gaussian actor-critic policy (PPO or A2C with a Box action "
                           f"space); {type(model).__name__} with {type(policy).__name__} is not one")
-    expert = make_policy(OmegaConf.create({"name": "demonstrator", "agent": pc.expert}), sim)
+    expert = pc.make_expert(sim)
     rng = np.random.default_rng(derive_seed(seed, "pretrain"))
     obs, acts, rets, expert_metrics = demonstrations(
-        sim, expert, int(pc.episodes), float(pc.exec_noise), gamma, rng
+        sim, expert, pc.episodes, pc.exec_noise, gamma, rng
     )
     log.info("pretrain: %d demonstration steps from %s, %s", len(obs), type(expert).__name__,
              ", ".join(f"{k} {v:.3f}" for k, v in expert_metrics.items()))
@@ -101,12 +99,12 @@ def pretrain(model, venv, sim: BatchedSim, pc: DictConfig, seed: int, gamma: flo
     x = torch.as_tensor(obs, dtype=torch.float32)
     y = torch.as_tensor(acts, dtype=torch.float32)
     v = torch.as_tensor(rets, dtype=torch.float32)
-    opt = torch.optim.Adam(policy.parameters(), lr=float(pc.lr))
+    opt = torch.optim.Adam(policy.parameters(), lr=pc.lr)
     gen = torch.Generator().manual_seed(derive_seed(seed, "pretrain", "batches") % (2**63))
-    bs = int(pc.batch_size)
+    bs = pc.batch_size
     policy.train()
     tot_a = tot_v = float("nan")  # zero epochs: collect the demonstrations, fit nothing
-    for epoch in range(int(pc.epochs)):
+    for epoch in range(pc.epochs):
         perm = torch.randperm(len(x), generator=gen)
         tot_a = tot_v = 0.0
         for i in range(0, len(x), bs):
@@ -118,13 +116,13 @@ def pretrain(model, venv, sim: BatchedSim, pc: DictConfig, seed: int, gamma: flo
             loss_a = torch.mean((mean - y[idx]) ** 2)
             loss_v = torch.mean((value - v[idx]) ** 2)
             opt.zero_grad()
-            (loss_a + float(pc.value_weight) * loss_v).backward()
+            (loss_a + pc.value_weight * loss_v).backward()
             opt.step()
             tot_a += float(loss_a.detach()) * len(idx)
             tot_v += float(loss_v.detach()) * len(idx)
-        if epoch == 0 or epoch == int(pc.epochs) - 1:
+        if epoch == 0 or epoch == pc.epochs - 1:
             log.info("pretrain epoch %d: action mse %.4f, value mse %.3f", epoch, tot_a / len(x), tot_v / len(x))
     with torch.no_grad():
-        policy.log_std.fill_(float(pc.log_std))
+        policy.log_std.fill_(pc.log_std)
     return {"demonstration_steps": int(len(obs)), "expert": expert_metrics,
             "action_mse": tot_a / len(x), "value_mse": tot_v / len(x)}

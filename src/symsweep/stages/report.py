@@ -13,12 +13,8 @@ binomial) and their spread is given as ``accuracy_std`` over ``n_seeds``.
 
 from __future__ import annotations
 
-import argparse
-import csv
-import io
 import logging
 import math
-import os
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,8 +23,11 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from symsweep import tables
+from symsweep.errors import SymsweepError
+from symsweep.plots import heatmap
 from symsweep.store import atomic_path
-from symsweep.tracking import CELL_KEY, ERROR, POOL_KEY, Tracker, tracking_uri
+from symsweep.tracking import CELL_KEY, ENV, ERROR, POLICY, POOL_KEY, TRANSFORM, VERDICT, Tracker
 from symsweep.transforms import sort_key
 from symsweep.verdict import CONFOUNDED, FAILED, INCONCLUSIVE, SYMMETRIC, decide
 
@@ -91,7 +90,7 @@ def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha
     groups: dict[tuple[str, str, str], list] = defaultdict(list)
     for r in _latest_per_cell(tracker.children(parent_id)):
         t = r.data.tags
-        groups[(t.get("symsweep.env", "?"), t.get("symsweep.policy", "?"), t.get("symsweep.transform", "?"))].append(r)
+        groups[(t.get(ENV, "?"), t.get(POLICY, "?"), t.get(TRANSFORM, "?"))].append(r)
     rows = []
     for (env, policy, transform), runs in groups.items():
         runs = _one_configuration((env, policy, transform), runs)
@@ -111,8 +110,8 @@ def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha
             alpha=float(params.get("verdict.alpha", 0.01) if alpha is None else alpha),
             confidence=float(params.get("verdict.confidence", 0.95)),
         )
-        confounded = any(r.data.tags.get("symsweep.verdict") == CONFOUNDED for r in ok)
-        verdict = CONFOUNDED if confounded else (res.verdict if len(ok) > 1 else ok[0].data.tags.get("symsweep.verdict", res.verdict))
+        confounded = any(r.data.tags.get(VERDICT) == CONFOUNDED for r in ok)
+        verdict = CONFOUNDED if confounded else (res.verdict if len(ok) > 1 else ok[0].data.tags.get(VERDICT, res.verdict))
         accs = [x["test_accuracy"] for x in m]
         inits = [x["init_accuracy"] for x in m if "init_accuracy" in x]
         rows.append(
@@ -153,13 +152,19 @@ def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[s
 LEGEND = "Test accuracy (%); bold: symmetric (95% CI inside 0.5±margin); ? inconclusive; † confounded (initial states differ); ✗ failed."
 
 
+def _pivot(rows: list[Row], bold: tuple[str, str]) -> list[tuple[str, list[str], list[list[str]]]]:
+    """Per environment: the header (transform, then the policies) and one text row per transform."""
+    out = []
+    for env, (transforms, policies, cells) in _grid(rows).items():
+        body = [[t, *(cell_text(cells[(t, p)], bold) if (t, p) in cells else "" for p in policies)] for t in transforms]
+        out.append((env, ["transform", *policies], body))
+    return out
+
+
 def to_markdown(rows: list[Row]) -> str:
     lines = []
-    for env, (transforms, policies, cells) in _grid(rows).items():
-        lines += [f"### {env}", "", "| transform | " + " | ".join(policies) + " |", "|---" * (len(policies) + 1) + "|"]
-        for t in transforms:
-            lines.append(f"| {t} | " + " | ".join(cell_text(cells[(t, p)], ("**", "**")) if (t, p) in cells else "" for p in policies) + " |")
-        lines.append("")
+    for env, header, body in _pivot(rows, ("**", "**")):
+        lines += [f"### {env}", "", tables.markdown(header, body), ""]
     return "\n".join(lines + [LEGEND, ""])
 
 
@@ -181,41 +186,23 @@ def to_latex(rows: list[Row]) -> str:
 
 
 def to_csv(rows: list[Row]) -> str:
-    buf = io.StringIO()
     fields = list(CONTRACT) + [f for f in asdict(rows[0]) if f not in CONTRACT] if rows else list(CONTRACT)
-    w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow(asdict(r))
-    return buf.getvalue()
+    return tables.csv_text(fields, ([asdict(r)[f] for f in fields] for r in rows))
 
 
 def to_rich(rows: list[Row]) -> list[Table]:
-    tables = []
-    for env, (transforms, policies, cells) in _grid(rows).items():
-        tab = Table(title=f"{env}: test accuracy (%)", title_justify="left")
-        tab.add_column("transform")
-        for p in policies:
-            tab.add_column(p, justify="right")
-        for t in transforms:
-            tab.add_row(t, *(cell_text(cells[(t, p)], ("[bold green]", "[/]")) if (t, p) in cells else "" for p in policies))
-        tables.append(tab)
-    return tables
+    return [tables.rich(f"{env}: test accuracy (%)", header, body, right=header[1:])
+            for env, header, body in _pivot(rows, ("[bold green]", "[/]"))]
 
 
 def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: str | None = None,
                  console: Console | None = None) -> list[Row]:
-    from symsweep.errors import SymsweepError
-    from symsweep.plots import heatmap
-
     parent_id = parent_id or tracker.latest_parent(experiment)
     if parent_id is None:
         raise SymsweepError(f"no sweep found for experiment {experiment!r} at {tracker.uri}; run `python -m symsweep +experiment={experiment} -m` first")
     rows = collate(tracker, parent_id)
     out = Path(outputs) / experiment
-    for name, text in (("table.md", to_markdown(rows)), ("table.tex", to_latex(rows)), ("table.csv", to_csv(rows))):
-        with atomic_path(out / name) as tmp:
-            tmp.write_text(text)
+    tables.write_files(out, {"table.md": to_markdown(rows), "table.tex": to_latex(rows), "table.csv": to_csv(rows)})
     panels = {}
     for env, (transforms, policies, cells) in _grid(rows).items():
         acc = np.array([[cells[(t, p)].accuracy if (t, p) in cells else np.nan for p in policies] for t in transforms])
@@ -230,15 +217,3 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     console.print(LEGEND)
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
     return rows
-
-
-def main(argv: list[str]) -> int:
-    """``python -m symsweep.report <experiment>``: rebuild the tables of a sweep from MLflow."""
-    ap = argparse.ArgumentParser(prog="python -m symsweep.report", description="Collate a sweep's MLflow runs into tables.")
-    ap.add_argument("experiment", help="the experiment name, e.g. quick")
-    ap.add_argument("--run", help="parent run id of the sweep (default: the latest sweep)")
-    ap.add_argument("--tracking-uri", default=os.environ.get("MLFLOW_TRACKING_URI", "sqlite:///mlflow.db"))
-    ap.add_argument("--outputs", default="outputs")
-    args = ap.parse_args(argv)
-    write_report(Tracker(tracking_uri(args.tracking_uri)), args.experiment, Path(args.outputs), args.run)
-    return 0

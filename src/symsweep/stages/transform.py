@@ -14,35 +14,19 @@ labelled file is never larger than the rollout it came from.
 
 from __future__ import annotations
 
-import logging
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig
 
+from symsweep.cache import cached_output
 from symsweep.errors import DataError
+from symsweep.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema import Schema
 from symsweep.seeding import content_hash, rng_for
-from symsweep.store import file_lock, read_trajectories, write_trajectories
+from symsweep.spec import LabelSpec
+from symsweep.store import read_trajectories, write_trajectories
 from symsweep.trajectories import Trajectories
 from symsweep.transforms import Transform
-
-log = logging.getLogger(__name__)
-
-TRAIN, VAL, TEST = 0, 1, 2
-
-
-@dataclass
-class Labelled:
-    """A labelled dataset in memory: the trajectories plus one label and split per trajectory."""
-
-    trajs: Trajectories
-    label: np.ndarray  # (n_traj,) int8
-    split: np.ndarray  # (n_traj,) int8
-
-    def select(self, mask: np.ndarray) -> Labelled:
-        return Labelled(self.trajs.select(mask), self.label[mask], self.split[mask])
 
 
 def assign_splits(n: int, fractions: dict[str, float], rng: np.random.Generator) -> np.ndarray:
@@ -96,35 +80,29 @@ def labelled_key(rollout_key: str, schema: Schema, transform: Transform, seed: i
     )
 
 
-def ensure_labelled(
-    cfg: DictConfig, rollout_file: Path, rollout_key: str, schema: Schema, transform: Transform
-) -> tuple[Path, str]:
-    """The labelled file for this cell, made from ``rollout_file`` if missing."""
-    fractions = {k: float(v) for k, v in cfg.data.splits.items()}
-    key = labelled_key(rollout_key, schema, transform, int(cfg.seed), fractions)
-    safe = transform.spec.replace("+", "_then_")
-    path = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe / f"seed{cfg.seed}-{key}.parquet"
-    with file_lock(path):
-        if path.exists():
-            log.info("labelled dataset cached: %s", path)
-            return path, key
+def ensure_labelled(spec: LabelSpec, rollout_file: Path, rollout_key: str) -> Path:
+    """The labelled file of ``spec``, made from ``rollout_file`` if missing."""
+    schema = spec.schema
+
+    def build(tmp: Path) -> None:
         trajs = read_trajectories(rollout_file, columns=schema.columns)
         schema.check_values(trajs.columns, str(rollout_file))
-        data = label_and_transform(trajs, schema, transform, int(cfg.seed), fractions)
+        data = label_and_transform(trajs, schema, spec.transform, spec.seed, spec.splits)
         data.trajs.meta.update(
             {
                 "kind": "labelled",
-                "transform": transform.spec,
+                "transform": spec.transform.spec,
                 "source": str(rollout_file),
                 "source_hash": rollout_key,
-                "config_hash": key,
+                "config_hash": spec.key,
                 "schema": schema.to_dict(),
             }
         )
         rows = data.trajs.row_traj
-        write_trajectories(path, data.trajs, extra={"label": data.label[rows], "split": data.split[rows]})
-        log.info("labelled dataset written: %s", path)
-    return path, key
+        write_trajectories(tmp, data.trajs, extra={"label": data.label[rows], "split": data.split[rows]})
+
+    cached_output(spec.path, build, "labelled dataset")
+    return spec.path
 
 
 def read_labelled(path: Path, schema: Schema) -> Labelled:
@@ -136,16 +114,3 @@ def read_labelled(path: Path, schema: Schema) -> Labelled:
         if np.any(arr != arr[first][trajs.row_traj]):
             raise DataError(f"{path}: column {name!r} changes within a trajectory; it must be constant per traj_id")
     return Labelled(trajs, label[first].astype(np.int8), split[first].astype(np.int8))
-
-
-def main(argv: list[str]) -> int:
-    """DVC entry point: make every labelled dataset of the experiment's sweep grid."""
-    from symsweep.cell import validate
-    from symsweep.stages.rollout import ensure_rollout
-    from symsweep.sweep import expand
-
-    for cfg in expand(argv):
-        schema, transform = validate(cfg)
-        rollout_file, rollout_key = ensure_rollout(cfg)
-        print(f"labelled: {ensure_labelled(cfg, rollout_file, rollout_key, schema, transform)[0]}")
-    return 0

@@ -1,0 +1,161 @@
+"""The typed inputs of the stages: what a cell's config resolves to, once, at the edge.
+
+Hydra hands a job one big ``DictConfig``. If that travelled down the pipeline, every stage
+would re-derive what it needs (the schema, the simulator, the keys) from the raw tree and
+reach back up through the layers to do it. Instead the edge (the Hydra job, the DVC entry
+points, the command lines) calls :func:`symsweep.systems.resolve_cell` once, and each stage
+takes exactly the spec it uses. Specs are frozen: a stage cannot change what another sees.
+
+Simulators and policies travel as factories, not objects: a factory is a ``functools.partial``
+over a plain config, so it pickles by reference and every worker process builds its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from symsweep.discriminator import DiscriminatorConfig
+from symsweep.envs.base import BatchedSim
+from symsweep.policies.base import Policy
+from symsweep.schema import Schema
+from symsweep.transforms import Transform
+
+
+@dataclass(frozen=True)
+class System:
+    """An environment and a policy, as factories any process can call."""
+
+    env_name: str
+    policy_name: str
+    make_sim: Callable[[], BatchedSim]
+    make_policy: Callable[[BatchedSim], Policy]
+    #: a hash of the two configs: equal keys build equal simulator and policy pairs
+    key: str
+
+
+@dataclass(frozen=True)
+class RolloutSpec:
+    """A simulated rollout: everything that decides its trajectories, and where they go."""
+
+    system: System
+    schema: Schema  # the env's full schema, recorded in the file's metadata
+    n_traj: int
+    seed: int
+    batch: int  # at most this many copies per simulator batch; each batch has its own stream
+    stride: int  # record every k-th step
+    workers: int  # processes sharing the batches (the file is the same for any number)
+    key: str
+    path: Path
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """Trajectories recorded elsewhere, to be validated and imported into symsweep's layout."""
+
+    env_name: str
+    policy_name: str
+    files: tuple[Path, ...]
+    schema: Schema
+    t_column: str | None
+    id_column: str
+    seed: int
+    key: str
+    path: Path
+
+
+#: Where a cell's trajectories come from.
+Source = RolloutSpec | DatasetSpec
+
+
+@dataclass(frozen=True)
+class LabelSpec:
+    """One transform's labelled dataset: split, label half of each split, transform that half."""
+
+    transform: Transform
+    schema: Schema  # as fed for this policy
+    seed: int
+    splits: dict[str, float]
+    key: str
+    path: Path
+
+
+@dataclass(frozen=True)
+class VerdictSpec:
+    """How a test's count of correct predictions becomes a verdict (see ``symsweep.verdict``)."""
+
+    margin: float = 0.05
+    alpha: float = 0.01
+    confidence: float = 0.95
+
+
+@dataclass(frozen=True)
+class TestSpec:
+    """The discriminator and the tests run on one labelled dataset."""
+
+    __test__ = False  # not a pytest class, whatever its name
+
+    discriminator: DiscriminatorConfig
+    verdict: VerdictSpec
+    initial_state: bool  # also run the initial-state control
+    seed: int
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """One sweep cell (env x policy x transform x seed), resolved."""
+
+    name: str
+    env_name: str
+    policy_name: str
+    transform: str
+    seed: int
+    source: Source
+    labels: LabelSpec
+    test: TestSpec
+    matching: str  # off | auto | on
+    init_support: tuple[dict[str, Any], ...]
+    key: str  # a hash of everything that decides the result: reruns look cells up by it
+    matched_key: str
+    pool_key: str  # the key without the seed: cells sharing it are repeats the report may pool
+    params: dict[str, Any] = field(default_factory=dict)  # what the cell's MLflow run records
+    config_yaml: str = ""  # the resolved config, stored with the run
+
+
+@dataclass(frozen=True)
+class PretrainSpec:
+    """Behaviour cloning before RL (``stages/pretrain``): the demonstrator and the fit."""
+
+    make_expert: Callable[[BatchedSim], Policy]
+    episodes: int
+    exec_noise: float  # std of the Gaussian noise on the executed (not the recorded) actions
+    epochs: int
+    batch_size: int
+    lr: float
+    value_weight: float
+    log_std: float  # the exploration noise PPO starts from
+
+
+@dataclass(frozen=True)
+class TrainSpec:
+    """A training recipe (``conf/train/<name>.yaml``), resolved: what to train and where it goes."""
+
+    name: str
+    make_sim: Callable[[], BatchedSim]
+    algo: str
+    policy: str  # the SB3 policy class, e.g. MlpPolicy
+    hyperparams: dict[str, Any]  # the algorithm's keyword arguments, as configured
+    n_envs: int
+    normalize_obs: bool
+    normalize_reward: bool
+    total_timesteps: int
+    max_minutes: float
+    log_every: int
+    seed: int
+    num_threads: int
+    force: bool  # retrain even when the policy file matches the recipe
+    pretrain: PretrainSpec | None
+    out: Path  # the policy's .zip
+    key: str  # a hash of the recipe and the simulator: an unchanged recipe is not retrained
