@@ -1,11 +1,13 @@
 # Two commands set up a fresh machine (see README):
-#   make demo   install, then run the quick billiard sweep and print its table
-#   make test   install, then run the test suite
+#   make demo        install, then run the quick billiard sweep and print its table
+#   make test        install, then ruff and every test (what .ci/run runs)
+# and one more for a change-test loop:
+#   make test-fast   install, then the unit and property tests (not marked slow)
 PY ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: install demo test lint
+.PHONY: install demo test test-fast lint
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -23,6 +25,9 @@ demo: install
 test: install
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
+
+test-fast: install
+	$(BIN)/python -m pytest -q -m "not slow"
 
 lint: install
 	$(BIN)/ruff check .

@@ -1,5 +1,7 @@
 # train_policy -> rollout -> transform -> discriminate -> report, as real DVC stages over the
-# Hydra configs.
+# Hydra configs. Every stage depends on the whole of src/symsweep: a stage script resolves its
+# config through systems.py, which reaches schema, transforms, envs, policies and the stages,
+# so a narrower list would miss edits that change the outputs.
 #   dvc repro                                   # the quick experiment
 #   dvc exp run -S 'overrides=data.n_traj=2000'  # an experiment with a changed parameter
 #   dvc exp run -S experiment=uav_wind -S 'policies=[uav_rl]'
@@ -14,8 +16,7 @@ stages:
       cmd: python pipeline/train_policy.py +train=${item}
       deps:
         - pipeline/train_policy.py
-        - src/symsweep/stages/train_policy.py
-        - src/symsweep/envs
+        - src/symsweep
         - conf/train/${item}.yaml
       outs:
         - data/policies/${item}.zip
@@ -28,9 +29,7 @@ stages:
     deps:
       - pipeline/rollout.py
       - data/policies
-      - src/symsweep/envs
-      - src/symsweep/policies
-      - src/symsweep/stages/rollout.py
+      - src/symsweep
       - conf/env
       - conf/policy
     params:
@@ -46,9 +45,7 @@ stages:
     deps:
       - pipeline/transform.py
       - data/rollouts
-      - src/symsweep/schema.py
-      - src/symsweep/transforms.py
-      - src/symsweep/stages/transform.py
+      - src/symsweep
       - conf/transform
     params:
       - experiment
@@ -63,9 +60,7 @@ stages:
     deps:
       - pipeline/discriminate.py
       - data/labelled
-      - src/symsweep/discriminator.py
-      - src/symsweep/stages/discriminate.py
-      - src/symsweep/verdict.py
+      - src/symsweep
       - conf/discriminator
     params:
       - experiment
@@ -82,7 +77,7 @@ stages:
     cmd: python pipeline/report.py ${experiment}
     deps:
       - pipeline/report.py
-      - src/symsweep/stages/report.py
+      - src/symsweep
       - outputs/${experiment}/sweep.json
     outs:
       - outputs/${experiment}/table.md:

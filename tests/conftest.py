@@ -1,35 +1,13 @@
-"""Shared fixtures: run symsweep's real command lines in a scratch directory.
-
-Every integration test runs the actual CLI in a subprocess, with its own working directory,
-so each gets a fresh ``mlflow.db``, ``data/`` and ``outputs/`` and nothing leaks between them.
-"""
+"""Shared fixtures. What tests import lives in ``tests/helpers/``."""
 
 from __future__ import annotations
 
-import csv
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def run_cli(args: list[str], cwd: Path, timeout: int = 600) -> subprocess.CompletedProcess:
-    env = {**os.environ, "HYDRA_FULL_ERROR": "0", "CI": "true"}
-    env.pop("MLFLOW_TRACKING_URI", None)
-    return subprocess.run(
-        [sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
-    )
-
-
-def read_table(path: Path) -> dict[tuple[str, str, str], dict[str, str]]:
-    with open(path) as fh:
-        return {(r["env"], r["policy"], r["transform"]): r for r in csv.DictReader(fh)}
-
 
 @pytest.fixture
 def workdir(tmp_path: Path) -> Path:
+    """A fresh working directory for one CLI run: its own mlflow.db, data/ and outputs/."""
     return tmp_path

@@ -10,9 +10,9 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from tests.conftest import read_table, run_cli
+from tests.helpers.cli import read_table, run_cli
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 TINY = ["data.n_traj=300", "discriminator.max_epochs=3"]
 

@@ -11,9 +11,9 @@ import pyarrow.parquet as pq
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import ROOT, read_table, run_cli
+from tests.helpers.cli import ROOT, read_table, run_cli
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 TINY = ["data.n_traj=60", "discriminator.max_epochs=2", "experiment_name=tiny"]
 

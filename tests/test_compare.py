@@ -36,9 +36,9 @@ def test_diff_keys_cells_by_policy_too():
     assert sorted(c.change for c in changes) == ["added", "removed"]
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_compare_two_real_sweeps_flags_the_verdict_that_gravity_breaks(workdir):
-    from tests.conftest import run_cli
+    from tests.helpers.cli import run_cli
 
     # Small on purpose: without gravity the reflection is at chance but its interval too wide
     # to call symmetric (inconclusive); gravity makes it plainly asymmetric.

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT, read_table
+from tests.helpers.cli import ROOT, read_table
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 DVC = shutil.which("dvc", path=str(Path(sys.executable).parent)) or shutil.which("dvc")
 

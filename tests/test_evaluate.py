@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from symsweep.evaluate import _summary
-from tests.conftest import run_cli
+from tests.helpers.cli import run_cli
 
 
 def test_summary_uses_wilson_for_rates_and_a_normal_interval_otherwise():
@@ -18,7 +18,7 @@ def test_summary_uses_wilson_for_rates_and_a_normal_interval_otherwise():
     assert mean == 2.5 and lo < 2.5 < hi
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_evaluate_reports_the_uav_random_policy_and_is_reproducible(workdir):
     args = ["-m", "symsweep.evaluate", "env=uav_wind", "policy=random_uav", "experiment_name=ev",
             "evaluate.n_episodes=40"]

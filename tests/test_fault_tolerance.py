@@ -10,9 +10,9 @@ from collections import Counter
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import read_table, run_cli
+from tests.helpers.cli import read_table, run_cli
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 TINY = ["data.n_traj=200", "discriminator.max_epochs=2"]
 

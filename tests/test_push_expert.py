@@ -14,7 +14,7 @@ from symsweep.envs.pusher import STATE_COLUMNS, PusherSim
 from symsweep.policies.extractors import PusherFeatures
 from symsweep.policies.push_expert import PushExpert
 from symsweep.policies.random import GaussianPolicy
-from tests.test_pusher import D4, g_act, g_obs, rot
+from tests.helpers.pusher_group import D4, g_act, g_obs, rot
 
 
 def episodes(sim: PusherSim, policy, n: int, seed: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:

@@ -17,9 +17,9 @@ from collections import Counter
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import run_cli
+from tests.helpers.cli import run_cli
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 ARGS = ["-m", "symsweep", "transform=identity,c2,c4,c8", "data.n_traj=400", "discriminator.max_epochs=4",
         "experiment_name=killed", "-m"]

@@ -64,6 +64,7 @@ def test_batch_sizes_are_even_and_cover():
         assert sum(sizes) == n and max(sizes) <= b and max(sizes) - min(sizes) <= 1
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_same_bytes_with_one_or_two_workers(tmp_path, monkeypatch):
     pids = []
     real = stage.rollout
@@ -113,6 +114,7 @@ class RendezvousSim(BilliardSim):
         return super().reset(n, rng)
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_two_workers_share_the_batches_and_agree_with_one(tmp_path):
     def env(parties):
         (tmp_path / str(parties)).mkdir()
@@ -135,6 +137,7 @@ def test_two_workers_share_the_batches_and_agree_with_one(tmp_path):
     assert two.episode_metrics == {}
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_scheduling_does_not_matter(tmp_path):
     cfg = _cfg(UAV, tmp_path, 3)
     args = (system(cfg.env, cfg.policy), 44, 5, 9, 3)
@@ -175,6 +178,7 @@ def _reference_metrics(sim, policy, sizes, seed):
     return {k: np.concatenate(v) for k, v in out.items()}
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_episode_metrics_per_trajectory_in_order(tmp_path):
     cfg = _cfg(UAV, tmp_path, 2)
     out = rollout(system(cfg.env, cfg.policy), 44, 5, 9, 3, workers=2)
@@ -216,6 +220,7 @@ def test_a_sim_without_metrics_is_asked_once_a_batch(monkeypatch):
     assert len(calls) == 3
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_a_worker_error_reaches_the_caller(tmp_path):
     cfg = _cfg(["env=billiard", "data.n_traj=20", "data.rollout_batch=10"], tmp_path, 2)
     env = {
@@ -239,6 +244,7 @@ def _billiard_rollout(workers):
     return out.trajs, out.batch_pids, os.getpid()
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_a_pool_inside_a_joblib_worker():
     """Hydra's joblib launcher runs jobs in loky workers, whose own start method ('loky') a
     spawned child cannot set up; the pool must start its workers all the same."""

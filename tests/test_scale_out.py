@@ -15,7 +15,7 @@ from hydra import compose, initialize_config_dir
 from mlflow.tracking import MlflowClient
 
 from symsweep.sweep import config_dir
-from tests.conftest import read_table, run_cli
+from tests.helpers.cli import read_table, run_cli
 
 TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_epochs=2"]
 
@@ -29,7 +29,7 @@ def test_slurm_launcher_config_composes_to_hydras_submitit_slurm_launcher():
     assert launcher.partition == "cpu" and launcher.cpus_per_task == 2 and launcher.array_parallelism == 64
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_sweep_through_submitit_local_runs_each_cell_as_a_submitit_job(workdir):
     r = run_cli(["-m", "symsweep", "+experiment=quick", "hydra/launcher=submitit_local", *TINY, "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
@@ -73,7 +73,7 @@ def mlflow_server(tmp_path):
         proc.wait(timeout=30)
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_sweep_logs_to_a_real_mlflow_server(mlflow_server):
     url, tmp_path = mlflow_server
     work = tmp_path / "work"

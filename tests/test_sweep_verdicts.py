@@ -11,14 +11,14 @@ from __future__ import annotations
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import read_table, run_cli
+from tests.helpers.cli import read_table, run_cli
 
 # The quick sweep's sizes with a larger test split: 2,250 test trajectories put the 95%
 # interval's half-width near 0.021, so a symmetric cell is called symmetric ~99% of the time.
 # The discriminator keeps its defaults: the matched translation needs the full patience.
 SIZES = ["data.n_traj=5000", "data.splits.train=0.45", "data.splits.val=0.1", "data.splits.test=0.45"]
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow
 
 
 def test_billiard_without_gravity(workdir):

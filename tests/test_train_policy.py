@@ -6,17 +6,13 @@ import json
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
 
 from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.envs.vec_env import BatchedVecEnv
 from symsweep.errors import SchemaError
-from symsweep.sweep import config_dir
+from tests.helpers.config import compose_config
 
-
-def _cfg(*overrides: str):
-    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
-        return compose("config", overrides=list(overrides))
+_cfg = compose_config
 
 
 def test_vec_env_resets_each_copy_when_its_own_episode_ends():
@@ -131,10 +127,10 @@ def test_random_policy_does_not_feed_fields_it_never_observes():
         make_schema(bad.env, bad.policy)
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_tiny_uav_sweep_with_a_trained_policy_end_to_end(workdir):
     """Train a tiny policy with the real stage, then sweep random and rl through MLflow to table.csv."""
-    from tests.conftest import read_table, run_cli
+    from tests.helpers.cli import read_table, run_cli
 
     r = run_cli(["-m", "symsweep.train", "+train=uav_rl", "train.total_timesteps=2048", "train.n_envs=8",
                  "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=128"], workdir)
@@ -165,12 +161,12 @@ def test_training_is_reproducible_from_the_recipe_seed(tmp_path):
         torch.testing.assert_close(params[0][k], params[1][k], rtol=0, atol=0)
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(workdir):
     """From nothing: the sweep trains rl1 and rl2 (tiny budgets, in parallel; each clones the
     scripted pusher first), then runs random, the scripted pusher, rl1 and rl2 through rollout,
     transform, MLflow and the report."""
-    from tests.conftest import read_table, run_cli
+    from tests.helpers.cli import read_table, run_cli
 
     tiny_training = ('policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",'
                      '"train.pretrain.episodes=32","train.pretrain.epochs=1"]')
@@ -193,6 +189,7 @@ PUSHER_TINY = ["+train=pusher_rl1", "train.total_timesteps=256", "train.n_envs=4
                "train.pretrain.epochs=30", "train.pretrain.batch_size=256"]
 
 
+@pytest.mark.slow  # worker processes or training: minutes, not seconds
 def test_pretraining_clones_the_demonstrator_reproducibly(tmp_path):
     """A pusher recipe starts PPO from a clone of the scripted pusher: the clone acts like it
     (far closer than a fresh network), the record says so, and the recipe's seed fixes it all."""

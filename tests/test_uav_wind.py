@@ -157,6 +157,9 @@ def test_stepped_gusts_match_the_wind_function():
     assert obs[0, UAVWindSim.state_columns.index("battery")] > 0.99
 
 
+# The UAV's state is unbounded (positions, wind) and its commands are in physical units, both on
+# purpose; check_env says it would prefer otherwise, and nothing else.
+@pytest.mark.filterwarnings("ignore:.*(symmetric and normalized space|infinity):UserWarning")
 def test_check_env_and_seeded_reproducibility():
     env = gym.make("symsweep/UAVWind-v0")
     check_env(env.unwrapped)
@@ -173,9 +176,9 @@ def test_check_env_and_seeded_reproducibility():
     np.testing.assert_array_equal(runs[0], runs[1])
 
 
-@pytest.mark.integration
+@pytest.mark.slow
 def test_tiny_uav_sweep_end_to_end(workdir):
-    from tests.conftest import read_table, run_cli
+    from tests.helpers.cli import read_table, run_cli
 
     # The random policy only (the experiment's rl policy would be trained first; its sweep is
     # tests/test_train_policy.py's), with 2 rollout batches, so the rollout runs in a pool of

@@ -271,7 +271,7 @@ class Schema:
         return None
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # `python -m symsweep.schema <env-id>`; imports kept here, as the script needs them alone
     import sys
 
     from symsweep.cli import run

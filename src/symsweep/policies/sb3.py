@@ -25,6 +25,7 @@ ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
 
 
 def load_model(path: str | Path, algo: str = "auto"):
+    # Lazy: rollout workers import this module for every policy, and only SB3 policies need SB3.
     import stable_baselines3 as sb3
 
     path = Path(path)
@@ -64,6 +65,7 @@ class SB3Policy(Policy):
     def _load_normalizer(self, path: Path):
         if not path.is_file():
             return None
+        # Lazy, as in load_model: only a policy with normalisation statistics needs SB3's VecEnvs.
         from stable_baselines3.common.vec_env import VecNormalize
 
         from symsweep.envs.vec_env import BatchedVecEnv

@@ -58,7 +58,10 @@ def train_policy(spec: TrainSpec) -> Path:
         if spec.force or not out.exists():
             return False
         record = json.loads(path.read_text())
-        return record.get("recipe_key") == spec.key and record.get("sha") == file_hash(out)
+        current = record.get("recipe_key") == spec.key and record.get("sha") == file_hash(out)
+        if current:
+            log.info("policy up to date: %s (recipe %s)", out, spec.key)
+        return current
 
     def build(tmp: Path) -> None:
         record = _train(spec, out, norm_path)

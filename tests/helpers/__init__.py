@@ -1,0 +1,1 @@
+"""What tests import: CLI runners, composed configs, hand-written group actions."""

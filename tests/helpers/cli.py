@@ -1,0 +1,28 @@
+"""Run symsweep's real command lines in a scratch directory, and read the tables they write.
+
+Every end-to-end test runs the actual CLI in a subprocess, with its own working directory, so
+each gets a fresh ``mlflow.db``, ``data/`` and ``outputs/`` and nothing leaks between them.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(args: list[str], cwd: Path, timeout: int = 600) -> subprocess.CompletedProcess:
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0", "CI": "true"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    return subprocess.run(
+        [sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
+
+
+def read_table(path: Path) -> dict[tuple[str, str, str], dict[str, str]]:
+    with open(path) as fh:
+        return {(r["env"], r["policy"], r["transform"]): r for r in csv.DictReader(fh)}
