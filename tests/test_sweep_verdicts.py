@@ -34,7 +34,7 @@ def test_billiard_without_gravity(workdir):
     # Matching must make the starts indistinguishable (the initial-state control goes quiet).
     # The matched verdict itself is not asserted: under coarsened exact matching it came out
     # symmetric (49.9%, n_test 832) although translations are not a symmetry of the walled
-    # box; see the README. That is an open question, not a settled physics check.
+    # box; see docs/billiard.md. That is an open question, not a settled physics check.
     matched = table[("billiard", "random", "translate_x@matched")]
     assert matched["verdict"] != "confounded" and abs(float(matched["init_accuracy"]) - 0.5) < 0.05, matched
     row = table[("billiard", "random", "identity")]

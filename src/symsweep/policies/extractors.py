@@ -20,7 +20,7 @@ here. This is the use symsweep's findings are for: the random policy shows that 
 symmetry of the physics, and a policy built on that needs a quarter of the states to learn.
 The reflections are left out on purpose, so whether a trained policy keeps them stays a
 finding. Without ``canonical`` the features are those of the raw frame, and nothing but
-training pushes an MLP towards invariance (in practice it does not get there: see the README).
+training pushes an MLP towards invariance (in practice it does not get there: see docs/pusher.md).
 """
 
 from __future__ import annotations
