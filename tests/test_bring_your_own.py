@@ -10,6 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from symsweep.seeding import file_hash
 from tests.helpers.cli import read_table, run_cli
 
 pytestmark = pytest.mark.slow
@@ -79,6 +80,8 @@ def test_sb3_policy_file(workdir):
     r = run_cli(args, workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "mountain_car/sb3/identity/seed0" in r.stdout
+    # The file is a pickle: the run says which one it unpickled, by content hash.
+    assert f"(sha256 {file_hash(workdir / 'car_ppo.zip')}): a pickle" in r.stdout + r.stderr
     (rollout,) = (workdir / "data/rollouts/mountain_car/sb3").glob("*.parquet")
     # Retraining (a changed file) gives new rollouts, not the cached ones.
     model.learn(total_timesteps=64)

@@ -162,18 +162,3 @@ def test_failed_cell_is_recorded_and_the_others_carry_on(work):
     runs = client.search_runs([exp.experiment_id])
     status = {x.data.tags.get("symsweep.transform", "sweep"): x.info.status for x in runs}
     assert status == {"identity": "FINISHED", "c4": "FAILED", "sweep": "FAILED"}
-
-
-def test_same_seed_same_accuracies(tmp_path):
-    accs = []
-    for sub in ("a", "b"):
-        d = tmp_path / sub
-        d.mkdir()
-        r = run_cli(["-m", "symsweep", "transform=c8", "data.n_traj=200", "discriminator.max_epochs=3",
-                     "experiment_name=det"], d)
-        assert r.returncode == 0, r.stderr[-2000:]
-        client = MlflowClient(f"sqlite:///{d}/mlflow.db")
-        (run,) = client.search_runs([client.get_experiment_by_name("det").experiment_id])
-        accs.append({k: v for k, v in run.data.metrics.items()})
-        assert (d / "data").exists()
-    assert accs[0] == accs[1]

@@ -53,11 +53,15 @@ def test_a_diverging_cell_is_recorded_failed_with_its_reason_and_marked_in_the_r
 
 
 def test_the_same_seed_gives_identical_accuracies_in_a_fresh_rerun(tmp_path):
-    accs = []
+    """Two fresh runs of one sweep (two parallel jobs each) agree on every number of every cell."""
+    accs, metrics = [], []
     for d in ("first", "second"):
         (tmp_path / d).mkdir()
         r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=identity,c3", *TINY, "-m"], tmp_path / d)
         assert r.returncode == 0, r.stderr[-2000:]
         table = read_table(tmp_path / d / "outputs/quick/table.csv")
         accs.append({k: (row["accuracy"], row["ci_low"], row["p_value"]) for k, row in table.items()})
+        metrics.append({c.data.tags["symsweep.transform"]: c.data.metrics for c in _cells(tmp_path / d, "quick")})
+        assert (tmp_path / d / "data").exists()
     assert accs[0] == accs[1]
+    assert metrics[0] == metrics[1] and set(metrics[0]) == {"identity", "c3"}  # losses, curves' ends, controls

@@ -75,7 +75,9 @@ class SweepCallback(Callback):
                                   "overrides": sorted(config.hydra.overrides.task)})
         parent = tracker.open_parent(
             experiment_id, sweep_key, f"sweep {config.experiment_name}",
-            {"overrides": " ".join(config.hydra.overrides.task), "n_cells": len(jobs), **{f"sweep.{k}": v for k, v in params.items()}},
+            {"experiment": config.experiment_name, "overrides": " ".join(config.hydra.overrides.task),
+             "n_cells": len(jobs), **{f"sweep.{k}": v for k, v in params.items()}},
+            command=" ".join(["python -m symsweep", *sys.argv[1:]]),
         )
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)

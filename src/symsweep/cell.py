@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 
 from symsweep.errors import DataError
 from symsweep.labelled import Labelled
@@ -20,10 +21,23 @@ from symsweep.stages.matching import matched_subset
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.systems import MATCHED
-from symsweep.tracking import PARENT_TAG, VERDICT, Tracker, cell_tags, run_name
+from symsweep.tracking import (
+    DATA_HASH,
+    LABELLED_HASH,
+    PARENT_TAG,
+    VERDICT,
+    Tracker,
+    cell_tags,
+    display_name,
+    run_name,
+)
 from symsweep.verdict import CONFOUNDED
 
 log = logging.getLogger(__name__)
+
+
+#: A run's dataset inputs: context -> (file, content hash, profile).
+Inputs = dict[str, tuple[Path, str, dict]]
 
 
 @dataclass
@@ -50,23 +64,22 @@ def variant_name(spec: CellSpec, variant: str = "") -> str:
 def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
     summaries = []
     done = _finished(where, spec.key, spec.name)
-    data: Labelled | None = None
     if done is not None:
         summaries.append(done)
         verdict = done.verdict
     else:
-        data, params = _labelled(spec)
-        result = _record(where, spec, spec.key, "", data, params)
+        data, inputs = _labelled(spec)
+        result = _record(where, spec, spec.key, "", data, inputs)
         verdict = result.verdict
         summaries.append(CellSummary(spec.name, verdict, result.test.accuracy, "ran"))
     if spec.matching == "on" or (spec.matching == "auto" and verdict == CONFOUNDED):
-        matched = _matched_rerun(spec, where, data)
+        matched = _matched_rerun(spec, where)
         if matched is not None:
             summaries.append(matched)
     return summaries
 
 
-def _matched_rerun(spec: CellSpec, where: Where, data: Labelled | None) -> CellSummary | None:
+def _matched_rerun(spec: CellSpec, where: Where) -> CellSummary | None:
     name = variant_name(spec, MATCHED)
     if not spec.init_support:
         log.warning("%s: initial states differ but env %s declares no init_support to match on", spec.name, spec.env_name)
@@ -74,8 +87,7 @@ def _matched_rerun(spec: CellSpec, where: Where, data: Labelled | None) -> CellS
     done = _finished(where, spec.matched_key, name)
     if done is not None:
         return done
-    if data is None:
-        data, _ = _labelled(spec)
+    data, inputs = _labelled(spec)  # the files are cached: this only reads them back
     try:
         matched = matched_subset(data, spec.labels.schema, list(spec.init_support), spec.seed)
     except DataError as e:
@@ -87,18 +99,24 @@ def _matched_rerun(spec: CellSpec, where: Where, data: Labelled | None) -> CellS
                     "cover; a matched test would repeat the raw one", name)
         return None
     log.info("%s: matched initial states keep %d of %d trajectories", spec.name, matched.trajs.n_traj, data.trajs.n_traj)
-    result = _record(where, spec, spec.matched_key, MATCHED, matched,
+    result = _record(where, spec, spec.matched_key, MATCHED, matched, inputs,
                      {"matched_from": data.trajs.n_traj, "n_traj_matched": matched.trajs.n_traj})
     return CellSummary(name, result.verdict, result.test.accuracy, "ran")
 
 
-def _labelled(spec: CellSpec) -> tuple[Labelled, dict]:
-    """The cell's labelled dataset (made, with its rollout, if missing) and its provenance."""
+def _labelled(spec: CellSpec) -> tuple[Labelled, Inputs]:
+    """The cell's labelled dataset (made, with its rollout, if missing) and the files it came
+    from, as the run's dataset inputs (context: path, content hash, profile)."""
     source = spec.source
     rollout_file = ensure_trajectories(source)
     labelled_file = ensure_labelled(spec.labels, rollout_file, source.key)
-    params = {"rollout_file": rollout_file, "data_hash": source.key, "labelled_hash": spec.labels.key}
-    return read_labelled(labelled_file, spec.labels.schema), params
+    data = read_labelled(labelled_file, spec.labels.schema)
+    inputs = {
+        "rollout": (rollout_file, source.key, {"env": spec.env_name, "policy": spec.policy_name}),
+        "labelled": (labelled_file, spec.labels.key, {"transform": spec.transform, "n_traj": data.trajs.n_traj,
+                                                      "n_rows": data.trajs.n_rows}),
+    }
+    return data, inputs
 
 
 def _finished(where: Where, key: str, name: str) -> CellSummary | None:
@@ -121,14 +139,18 @@ def _finished(where: Where, key: str, name: str) -> CellSummary | None:
     return None
 
 
-def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled, extra_params: dict) -> CellResult:
+def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled, inputs: Inputs,
+            extra_params: dict | None = None) -> CellResult:
     """Run the tests on ``data`` inside the cell's MLflow run, which records them (or the failure)."""
     name = variant_name(spec, variant)
     transform_name = spec.transform + variant
     tags = cell_tags(spec.env_name, spec.policy_name, transform_name, spec.seed, key, spec.pool_key)
-    with where.tracker.cell_run(where.experiment_id, where.parent_id, name, tags) as run:
+    tags.update({DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]})
+    shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed)
+    with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,
-                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **extra_params})
+                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **(extra_params or {})})
+        run.log_datasets(inputs)
         with progress_bar() as bar:
             task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_epochs)
             result = run_tests(data, spec.labels.schema, spec.test,

@@ -20,9 +20,10 @@ def learning_curve(hist: History, title: str, path: Path) -> Path:
     ax[0].plot(epochs, hist.val_loss, label="validation")
     ax[0].set(xlabel="epoch", ylabel="BCE loss")
     ax[0].legend()
-    ax[1].plot(epochs, hist.val_accuracy, color="C2")
+    ax[1].plot(epochs, hist.val_accuracy, color="C2", marker=".", clip_on=False)
     ax[1].axhline(0.5, color="grey", ls="--", lw=0.8)
-    ax[1].set(xlabel="epoch", ylabel="validation accuracy", ylim=(0.4, 1.0))
+    # Headroom above 1.0: a cell that separates perfectly must not vanish into the frame.
+    ax[1].set(xlabel="epoch", ylabel="validation accuracy", ylim=(0.4, 1.03))
     if hist.best_epoch >= 0:
         for a in ax:
             a.axvline(hist.best_epoch, color="grey", ls=":", lw=0.8)

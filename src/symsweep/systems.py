@@ -21,7 +21,7 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from symsweep.containers import plain
+from symsweep.containers import flatten, plain
 from symsweep.discriminator import DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import DataError, SchemaError, SymsweepError
@@ -292,9 +292,8 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         key=cell_key(cfg),
         matched_key=cell_key(cfg, MATCHED_KEY),
         pool_key=pool_key(cfg),
-        params={
-            **{f"discriminator.{k}": v for k, v in plain(cfg.discriminator).items()},
-            **{f"verdict.{k}": v for k, v in plain(cfg.verdict).items()},
-        },
+        # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
+        params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator")
+                for k, v in flatten(cfg[group], group).items()},
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
     )

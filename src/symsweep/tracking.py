@@ -5,6 +5,13 @@ run per cell (environment x policy x transform x seed), linked by ``mlflow.paren
 Children carry the cell's params, per-epoch curves, test metrics, the verdict as a tag, the
 resolved config and a learning-curve PNG.
 
+The UI is where users compare sweeps, so the runs are laid out for it: an experiment opens in
+the model-training view (``mlflow.experimentKind``), run names start with what tells cells
+apart (the transform), the verdict is also a metric (``verdict_code``, see
+:data:`symsweep.verdict.VERDICT_CODES`) so it sorts and charts, every setting that decides a
+cell is a flat param, the rollout and labelled files are the run's dataset inputs, and the
+source tags (user, entry point, git commit) are those MLflow's own fluent API sets.
+
 Runs are written through :class:`MlflowClient` with explicit run ids, never the fluent
 "active run" global, so that jobs sharing a process (Hydra's basic launcher) cannot leak
 state into each other. Each cell is identified by ``symsweep.cell_key``, a hash of everything
@@ -14,6 +21,7 @@ that determines its result; that is what makes reruns skip finished work.
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import math
 import tempfile
@@ -22,12 +30,15 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from mlflow.entities import Metric, Param, RunTag
+from mlflow.entities import Dataset, DatasetInput, InputTag, Metric, Param, RunTag
 from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
+from mlflow.tracking.context.registry import resolve_tags
+from mlflow.utils.mlflow_tags import MLFLOW_DATASET_CONTEXT, MLFLOW_RUN_NOTE
 
 from symsweep.plots import learning_curve
 from symsweep.stages.discriminate import CellResult
+from symsweep.verdict import FAILED, VERDICT_CODES
 
 log = logging.getLogger(__name__)
 
@@ -43,11 +54,25 @@ REUSED_FROM = "symsweep.reused_from"
 ENV, POLICY, TRANSFORM, SEED = "symsweep.env", "symsweep.policy", "symsweep.transform", "symsweep.seed"
 #: The trajectory test's own verdict, and the initial-state control's (and its most telling field).
 TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init_verdict", "symsweep.init_field"
+#: The content hashes of a cell's rollout and labelled files (also the digests of its inputs).
+DATA_HASH, LABELLED_HASH = "symsweep.data_hash", "symsweep.labelled_hash"
+#: The command that ran a sweep (on its parent run).
+COMMAND = "symsweep.command"
+#: The tag MLflow 3's UI reads to open an experiment in its model-training view, not the GenAI one.
+EXPERIMENT_KIND, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_development"
+#: MLflow's request limits per ``log_batch``.
+_MAX_METRICS, _MAX_PARAMS, _MAX_TAGS = 1000, 100, 100
 
 
 def run_name(env: str, policy: str, transform: str, seed: int) -> str:
-    """A cell's run name."""
+    """A cell's name in logs and summaries: its path, env/policy/transform/seed."""
     return f"{env}/{policy}/{transform}/seed{seed}"
+
+
+def display_name(env: str, policy: str, transform: str, seed: int) -> str:
+    """A cell's MLflow run name: the transform first, so that the UI's cut-short names still
+    tell cells apart (``c2 · billiard/random · s0``)."""
+    return f"{transform} · {env}/{policy} · s{seed}"
 
 
 def cell_tags(env: str, policy: str, transform: str, seed: int, key: str, pool_key: str) -> dict[str, str]:
@@ -61,6 +86,29 @@ def tracking_uri(raw: str, root: Path | None = None) -> str:
     if raw.startswith(prefix) and not raw[len(prefix) :].startswith("/"):
         return prefix + str(((root or Path.cwd()) / raw[len(prefix) :]).resolve())
     return raw
+
+
+def ui_path(experiment_id: str) -> str:
+    """The experiment's page in the MLflow UI, in the model-training view.
+
+    MLflow 3.18 picks the view per browser (a GenAI / Model training toggle, GenAI until a user
+    switches), not from the experiment's kind tag, so the link asks for it explicitly.
+    """
+    return f"#/experiments/{experiment_id}?workflowType=machine_learning"
+
+
+def _experiment_note(name: str, experiment_id: str) -> str:
+    return (f"symsweep sweeps of experiment `{name}`: one parent run per sweep, one child run per cell "
+            f"(env x policy x transform x seed). [Open its runs]({ui_path(experiment_id)}) (the "
+            f"\"Model training\" view).\n\nFilled by `python -m symsweep +experiment={name} -m`; "
+            f"tables by `python -m symsweep.report {name}`; changes between sweeps by "
+            f"`python -m symsweep.compare {name}`.\n\nSort or chart cells by the metric `verdict_code` "
+            "(0 symmetric, 1 inconclusive, 2 confounded, 3 asymmetric, 4 failed).")
+
+
+def source_tags() -> dict[str, str]:
+    """The user, source and git tags MLflow's fluent ``start_run`` would set for this process."""
+    return {k: str(v) for k, v in resolve_tags().items() if k.startswith("mlflow.")}
 
 
 def _retry(fn, *args, attempts: int = 8, **kwargs):
@@ -86,24 +134,33 @@ class Tracker:
         """Get or create the experiment. Call once before parallel jobs start: creation races.
 
         A tracking server keeps artifacts where it was told to (``--artifacts-destination``), so
-        ``artifact_root`` only applies to a local store.
+        ``artifact_root`` only applies to a local store. The experiment is tagged to open in the
+        model-training view and described with the command that fills it.
         """
         exp = self.client.get_experiment_by_name(name)
-        if exp is not None:
-            return exp.experiment_id
-        remote = self.uri.startswith(("http://", "https://", "databricks"))
-        location = (Path(artifact_root) / name).resolve().as_uri() if artifact_root and not remote else None
-        try:
-            return self.client.create_experiment(name, artifact_location=location)
-        except MlflowException:
-            exp = self.client.get_experiment_by_name(name)
-            if exp is None:
-                raise
-            return exp.experiment_id
+        if exp is None:
+            remote = self.uri.startswith(("http://", "https://", "databricks"))
+            location = (Path(artifact_root) / name).resolve().as_uri() if artifact_root and not remote else None
+            try:
+                experiment_id = self.client.create_experiment(name, artifact_location=location)
+            except MlflowException:
+                exp = self.client.get_experiment_by_name(name)
+                if exp is None:
+                    raise
+                experiment_id = exp.experiment_id
+        else:
+            experiment_id = exp.experiment_id
+        tags = exp.tags if exp is not None else {}
+        if tags.get(EXPERIMENT_KIND) != MODEL_TRAINING:
+            _retry(self.client.set_experiment_tag, experiment_id, EXPERIMENT_KIND, MODEL_TRAINING)
+        if MLFLOW_RUN_NOTE not in tags:
+            _retry(self.client.set_experiment_tag, experiment_id, MLFLOW_RUN_NOTE, _experiment_note(name, experiment_id))
+        return experiment_id
 
     # --------------------------------------------------------------- parent runs
 
-    def open_parent(self, experiment_id: str, sweep_key: str, name: str, params: dict[str, Any]) -> str:
+    def open_parent(self, experiment_id: str, sweep_key: str, name: str, params: dict[str, Any],
+                    command: str = "") -> str:
         """Resume the unfinished parent run of this same sweep, or start a new one.
 
         A sweep that was interrupted (killed, or failed) is resumed under its old parent, so
@@ -120,14 +177,18 @@ class Tracker:
             _retry(self.client.update_run, run_id, status="RUNNING")
             log.info("resuming interrupted sweep run %s", run_id)
             return run_id
-        run = _retry(
-            self.client.create_run,
-            experiment_id,
-            run_name=name,
-            tags={SWEEP_KEY: sweep_key, ROLE: "sweep"},
-        )
-        _retry(self.client.log_batch, run.info.run_id, params=[Param(k, str(v)[:6000]) for k, v in params.items()])
+        tags = {**source_tags(), SWEEP_KEY: sweep_key, ROLE: "sweep", COMMAND: command,
+                MLFLOW_RUN_NOTE: f"Sweep started by `{command}`; its table appears here when it ends."}
+        run = _retry(self.client.create_run, experiment_id, run_name=name, tags=tags)
+        CellRun(self, run.info.run_id).log(params=params)
         return run.info.run_id
+
+    def summarise_sweep(self, run_id: str, metrics: dict[str, float], note: str, files: list[Path]) -> None:
+        """Put a sweep's outcome on its parent run: counts per verdict, its tables, a description."""
+        run = CellRun(self, run_id)
+        run.log(metrics=metrics, tags={MLFLOW_RUN_NOTE: note})
+        for f in files:
+            run.artifact(f)
 
     def close_parent(self, run_id: str, failed: bool) -> None:
         _retry(self.client.set_terminated, run_id, "FAILED" if failed else "FINISHED")
@@ -175,28 +236,24 @@ class Tracker:
 
     def reuse_cell(self, source, experiment_id: str, parent_id: str | None) -> str:
         """Record a finished cell from an earlier sweep under this sweep, without retraining."""
-        tags = {k: v for k, v in source.data.tags.items() if not k.startswith("mlflow.")}
+        tags = {**source_tags(), **{k: v for k, v in source.data.tags.items() if not k.startswith("mlflow.")}}
         tags[REUSED_FROM] = source.info.run_id
         if parent_id:
             tags[PARENT_TAG] = parent_id
         run = _retry(self.client.create_run, experiment_id, run_name=source.info.run_name, tags=tags)
-        now = int(time.time() * 1000)
-        _retry(
-            self.client.log_batch,
-            run.info.run_id,
-            metrics=[Metric(k, v, now, 0) for k, v in source.data.metrics.items()],
-            params=[Param(k, v) for k, v in source.data.params.items()],
-        )
+        CellRun(self, run.info.run_id).log(params=source.data.params, metrics=source.data.metrics)
         _retry(self.client.set_terminated, run.info.run_id, "FINISHED")
         return run.info.run_id
 
     def record_failure(self, experiment_id: str, parent_id: str | None, name: str, tags: dict[str, str],
                        error: BaseException) -> None:
         """A FAILED child run for a cell that died before its own run was created."""
-        all_tags = {**tags, ROLE: "cell", ERROR: f"{type(error).__name__}: {error}"[:4000], VERDICT: "failed"}
+        all_tags = {**source_tags(), **tags, ROLE: "cell", ERROR: f"{type(error).__name__}: {error}"[:4000],
+                    VERDICT: FAILED}
         if parent_id:
             all_tags[PARENT_TAG] = parent_id
         run = _retry(self.client.create_run, experiment_id, run_name=name, tags=all_tags)
+        CellRun(self, run.info.run_id).log(metrics={"verdict_code": VERDICT_CODES[FAILED]})
         _retry(self.client.set_terminated, run.info.run_id, "FAILED")
 
     @contextlib.contextmanager
@@ -204,7 +261,7 @@ class Tracker:
         self, experiment_id: str, parent_id: str | None, name: str, tags: dict[str, str]
     ) -> Iterator[CellRun]:
         """A child run that ends FINISHED, or FAILED with the reason, however the block exits."""
-        all_tags = {**tags, ROLE: "cell"}
+        all_tags = {**source_tags(), **tags, ROLE: "cell"}
         if parent_id:
             all_tags[PARENT_TAG] = parent_id
         run = _retry(self.client.create_run, experiment_id, run_name=name, tags=all_tags)
@@ -214,8 +271,7 @@ class Tracker:
         except BaseException as e:
             reason = f"{type(e).__name__}: {e}"[:4000]
             with contextlib.suppress(Exception):
-                _retry(self.client.set_tag, cell.run_id, ERROR, reason)
-                _retry(self.client.set_tag, cell.run_id, VERDICT, "failed")
+                cell.log(metrics={"verdict_code": VERDICT_CODES[FAILED]}, tags={ERROR: reason, VERDICT: FAILED})
                 _retry(self.client.set_terminated, cell.run_id, "KILLED" if isinstance(e, KeyboardInterrupt) else "FAILED")
             raise
         else:
@@ -228,16 +284,35 @@ class CellRun:
 
     def log(self, params: dict[str, Any] | None = None, metrics: dict[str, float] | None = None,
             tags: dict[str, str] | None = None, steps: dict[str, list[float]] | None = None) -> None:
-        """One batched write: fewer sqlite transactions, so parallel jobs rarely contend."""
+        """Batched writes (as few as MLflow's per-request limits allow): fewer sqlite
+        transactions, so parallel jobs rarely contend."""
         now = int(time.time() * 1000)
         ms = [Metric(k, float(v), now, 0) for k, v in (metrics or {}).items() if v is not None and math.isfinite(float(v))]
         for k, values in (steps or {}).items():
             ms += [Metric(k, float(v), now, i) for i, v in enumerate(values) if math.isfinite(float(v))]
         ps = [Param(k, str(v)[:6000]) for k, v in (params or {}).items()]
         ts = [RunTag(k, str(v)) for k, v in (tags or {}).items()]
-        for i in range(0, max(len(ms), 1), 900):  # log_batch caps metrics per call at 1000
-            _retry(self.tracker.client.log_batch, self.run_id, metrics=ms[i : i + 900],
-                   params=ps if i == 0 else [], tags=ts if i == 0 else [])
+        for i in range(max(-(-len(ms) // _MAX_METRICS), -(-len(ps) // _MAX_PARAMS), -(-len(ts) // _MAX_TAGS), 1)):
+            _retry(self.tracker.client.log_batch, self.run_id,
+                   metrics=ms[i * _MAX_METRICS : (i + 1) * _MAX_METRICS],
+                   params=ps[i * _MAX_PARAMS : (i + 1) * _MAX_PARAMS],
+                   tags=ts[i * _MAX_TAGS : (i + 1) * _MAX_TAGS])
+
+    def log_datasets(self, datasets: dict[str, tuple[Path, str, dict[str, Any]]]) -> None:
+        """The files a run read, as MLflow dataset inputs: ``context: (path, content hash, profile)``.
+
+        Only a reference is logged (name, digest, source path, a small profile): the files stay
+        where they are, and the digest is the same content hash that names them.
+        """
+        inputs = [
+            DatasetInput(
+                Dataset(name=Path(path).name, digest=digest, source_type="local",
+                        source=json.dumps({"uri": Path(path).resolve().as_uri()}), profile=json.dumps(profile)),
+                tags=[InputTag(MLFLOW_DATASET_CONTEXT, context)],
+            )
+            for context, (path, digest, profile) in datasets.items()
+        ]
+        _retry(self.tracker.client.log_inputs, self.run_id, datasets=inputs)
 
     def artifact(self, path: Path) -> None:
         _retry(self.tracker.client.log_artifact, self.run_id, str(path))
@@ -254,6 +329,7 @@ class CellRun:
             "n_train": result.n_train,
             "best_epoch": h.best_epoch,
         }
+        metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5))
         tags = {VERDICT: result.verdict, TEST_VERDICT: t.verdict}
         if i is not None:
             metrics.update(init_accuracy=i.accuracy, init_ci_low=i.ci_low, init_ci_high=i.ci_high, init_p_value=i.p_value)

@@ -33,6 +33,12 @@ SYMMETRIC, ASYMMETRIC, INCONCLUSIVE, CONFOUNDED, FAILED = (
     "failed",
 )
 
+#: Each verdict as a number, so that MLflow can sort and chart cells by it (a tag cannot be
+#: charted). Ordered by how much difference the cell showed: 0 none within the margin, then
+#: not enough data to say, then a difference already in the starts, then a difference in the
+#: dynamics; a failed cell (no verdict at all) sorts last.
+VERDICT_CODES = {SYMMETRIC: 0, INCONCLUSIVE: 1, CONFOUNDED: 2, ASYMMETRIC: 3, FAILED: 4}
+
 
 @dataclass(frozen=True)
 class TestResult:

@@ -12,6 +12,8 @@ so retraining it (a new file) makes new rollouts and new cells, and nothing else
 
 from __future__ import annotations
 
+import functools
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +22,9 @@ import torch
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import DataError
 from symsweep.policies.base import Policy
+from symsweep.seeding import file_hash
+
+log = logging.getLogger(__name__)
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
 
@@ -31,6 +36,7 @@ def load_model(path: str | Path, algo: str = "auto"):
     path = Path(path)
     if not path.is_file():
         raise DataError(f"{path}: no such SB3 policy file; train one or fix policy.agent.path")
+    announce_pickle(path)
     names = ALGOS if algo == "auto" else (algo.upper(),)
     errors = []
     for name in names:
@@ -42,6 +48,20 @@ def load_model(path: str | Path, algo: str = "auto"):
         except Exception as e:  # SB3 raises many types for a zip of another algorithm
             errors.append(f"{name}: {type(e).__name__}")
     raise DataError(f"{path}: not a loadable stable-baselines3 policy ({'; '.join(errors)}); set policy.agent.algo")
+
+
+def announce_pickle(path: Path) -> None:
+    """Say, once per file and process, which policy file is unpickled and its content hash.
+
+    SB3 zips and VecNormalize ``.pkl`` files are pickles: loading one runs whatever code it
+    holds. The hash (the same one in every rollout's and cell's key) says exactly which file ran.
+    """
+    _announce(str(Path(path).resolve()), file_hash(path))
+
+
+@functools.cache
+def _announce(path: str, sha: str) -> None:
+    log.info("loading %s (sha256 %s): a pickle, which runs code as it loads; use only files you trust", path, sha)
 
 
 def normalizer_path(path: str | Path) -> Path:
@@ -70,6 +90,7 @@ class SB3Policy(Policy):
 
         from symsweep.envs.vec_env import BatchedVecEnv
 
+        announce_pickle(path)
         try:
             return VecNormalize.load(str(path), BatchedVecEnv(self.sim, 1))
         except (ValueError, AssertionError, EOFError, OSError) as e:

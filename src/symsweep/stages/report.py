@@ -27,9 +27,20 @@ from symsweep import tables
 from symsweep.errors import SymsweepError
 from symsweep.plots import heatmap
 from symsweep.store import atomic_path
-from symsweep.tracking import CELL_KEY, ENV, ERROR, POLICY, POOL_KEY, TRANSFORM, VERDICT, Tracker
+from symsweep.tracking import (
+    CELL_KEY,
+    COMMAND,
+    ENV,
+    ERROR,
+    POLICY,
+    POOL_KEY,
+    TRANSFORM,
+    VERDICT,
+    Tracker,
+    ui_path,
+)
 from symsweep.transforms import sort_key
-from symsweep.verdict import CONFOUNDED, FAILED, INCONCLUSIVE, SYMMETRIC, decide
+from symsweep.verdict import CONFOUNDED, FAILED, INCONCLUSIVE, SYMMETRIC, VERDICT_CODES, decide
 
 log = logging.getLogger(__name__)
 
@@ -211,9 +222,30 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     if panels:
         with atomic_path(out / "table.png") as tmp:
             heatmap(panels, tmp)
+    summarise(tracker, parent_id, rows, [out / n for n in ("table.md", "table.csv", "table.png", "groups.md")
+                                         if (out / n).exists()])
     console = console or Console()
     for tab in to_rich(rows):
         console.print(tab)
     console.print(LEGEND)
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
+    experiment_id = tracker.client.get_run(parent_id).info.experiment_id
+    console.print(f"browse: mlflow ui --backend-store-uri {tracker.uri}, then "
+                  f"http://127.0.0.1:5000/{ui_path(experiment_id)}")
     return rows
+
+
+def summarise(tracker: Tracker, parent_id: str, rows: list[Row], files: list[Path]) -> None:
+    """The sweep's outcome on its parent run, where the UI shows it: how many cells got each
+    verdict, how long the sweep took, its tables as artifacts, and the table as its description."""
+    parent = tracker.client.get_run(parent_id)
+    children = tracker.children(parent_id)
+    ends = [r.info.end_time for r in children if r.info.end_time]
+    metrics: dict[str, float] = {"n_cells": len(rows), **{f"n_{v}": sum(r.verdict == v for r in rows) for v in VERDICT_CODES}}
+    if ends:
+        metrics["wall_time_s"] = (max(ends) - parent.info.start_time) / 1000.0
+    command = parent.data.tags.get(COMMAND, "")
+    note = "\n".join([f"**Sweep** `{command}`" if command else "**Sweep**", "",
+                      ", ".join(f"{int(metrics[f'n_{v}'])} {v}" for v in VERDICT_CODES if metrics[f"n_{v}"]), "",
+                      to_markdown(rows)])
+    tracker.summarise_sweep(parent_id, metrics, note, files)
