@@ -54,19 +54,19 @@ class SweepCallback(Callback):
     def _start(self, config: DictConfig) -> None:
         params = OmegaConf.to_container(config.hydra.sweeper.params, resolve=True) if config.hydra.sweeper.get("params") else {}
         jobs = job_overrides(params, list(config.hydra.overrides.task))
-        transforms, cfgs = set(), []
+        controls, cfgs = False, []
         for overrides in jobs:
             cfg = compose("config", overrides=overrides)
             try:
-                validate(cfg)
+                _, transform = validate(cfg)
             except SymsweepError as e:
                 raise SymsweepError(f"cell [{' '.join(overrides)}]: {e}") from None
-            transforms.add(cfg.transform.spec)
+            controls |= transform.is_identity  # identity itself, or a scan's zero (rot0, shift0)
             cfgs.append(cfg)
-        if "identity" not in transforms:
+        if not controls:
             raise SymsweepError(
-                "this sweep has no identity control; add identity to the transform sweep "
-                "(the control is what shows the discriminator cannot win on chance alone)"
+                "this sweep has no identity control; add identity to the transform sweep (or 0 to a "
+                "scan's range) (the control is what shows the discriminator cannot win on chance alone)"
             )
         ensure_policies(cfgs)  # before the jobs, so parallel jobs never race to train one
         tracker = Tracker(tracking_uri(config.mlflow.tracking_uri))

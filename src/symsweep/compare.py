@@ -27,7 +27,8 @@ from rich.console import Console
 from symsweep import tables
 from symsweep.cli import run
 from symsweep.errors import SymsweepError
-from symsweep.stages.report import Row, collate
+from symsweep.results import Row
+from symsweep.stages.report import collate
 from symsweep.tracking import Tracker, tracking_uri
 from symsweep.transforms import sort_key
 

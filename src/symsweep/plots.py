@@ -51,3 +51,25 @@ def heatmap(tables: dict[str, tuple[list[str], list[str], np.ndarray, list[list[
     fig.savefig(path, dpi=100, bbox_inches="tight", format="png")
     plt.close(fig)
     return path
+
+
+def scan_plot(curves: dict[str, list[tuple[float, float, float, float, str]]], margin: float, xlabel: str,
+              title: str, path: Path) -> Path:
+    """Accuracy against a scanned parameter, one curve per env/policy: points with their
+    intervals, filled where the verdict is symmetric, and the band 0.5 +- margin shaded."""
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    ax.axhspan(0.5 - margin, 0.5 + margin, color="C2", alpha=0.15, lw=0, label=f"symmetric band (0.5 ± {margin:g})")
+    ax.axhline(0.5, color="grey", ls="--", lw=0.8)
+    for k, (name, points) in enumerate(curves.items()):
+        x, acc, lo, hi, verdict = (np.array(v) for v in zip(*points, strict=True))
+        color = f"C{k % 10}"
+        ax.errorbar(x, acc, yerr=[acc - lo, hi - acc], color=color, lw=1, capsize=2, label=name)
+        sym = verdict == "symmetric"
+        ax.scatter(x[sym], acc[sym], color=color, zorder=3, s=18)
+        ax.scatter(x[~sym], acc[~sym], facecolors="white", edgecolors=color, zorder=3, s=18)
+    ax.set(xlabel=xlabel, ylabel="test accuracy", ylim=(0.4, 1.03), title=title)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=100, format="png")
+    plt.close(fig)
+    return path

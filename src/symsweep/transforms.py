@@ -8,7 +8,15 @@ A transform spec is a ``+``-joined list of tokens, applied left to right::
     reflect_<axis>            negate that coordinate (mirror across the plane axis = 0)
     translate_<axis>          shift along the axis by a random offset within the bounds
 
-so ``c4+reflect_x`` rotates by 90 degrees and then mirrors x. Rotations without an axis turn
+and the fixed elements a scan sweeps over (``range()`` in a Hydra sweep, conf/transform/*_by):
+
+    rot<deg>[_<axis>]         rotation by exactly deg degrees (rot45, rot-22.5_z)
+    mirror<deg>[_<axis>]      reflection across the line at deg degrees from the first axis
+                              (in 3d: across the plane through the rotation axis at that angle)
+    shift<offset>_<axis>      shift along the axis by exactly offset, wrapped into the bounds
+
+so ``c4+reflect_x`` rotates by 90 degrees and then mirrors x, ``rot90`` is ``c4``, ``mirror0``
+is ``reflect_y`` and ``mirror45`` swaps x and y. Rotations without an axis turn
 about the frame's rotation axis (the plane itself in 2d). Everything is checked against the
 schema by :func:`parse_transform` before any data is touched, so a transform that the frame
 cannot have fails at once with a message that names it.
@@ -31,6 +39,9 @@ from symsweep.errors import TransformError
 from symsweep.schema import Frame, Schema
 
 _TOKEN = re.compile(r"^(?:(identity)|c(\d+)(?:_(\w+))?|rotate(?:_(\w+))?|reflect_(\w+)|translate_(\w+))$")
+_NUMBER = r"(-?\d+(?:\.\d+)?)"
+#: Fixed elements: rot<deg>[_axis], mirror<deg>[_axis], shift<offset>_axis.
+_FIXED = re.compile(rf"^(rot|mirror){_NUMBER}(?:_(\w+))?$|^shift{_NUMBER}_(\w+)$")
 
 #: The paper's row order; the report sorts rows by this and puts anything else after.
 PAPER_ORDER = (
@@ -57,14 +68,18 @@ PAPER_ORDER = (
 class Token:
     """One generator of a composed transform.
 
-    ``op`` is identity, rotation, reflection or translation; ``order`` is n for a Cn
-    rotation and None for a uniformly random angle.
+    ``op`` is identity, rotation, reflection or translation. A rotation has ``order`` n (Cn),
+    or a fixed ``angle`` (radians), or neither (a uniformly random angle). A reflection
+    negates ``axis``, or with an ``angle`` mirrors across the line at that angle in the plane
+    about ``axis``. A translation has a fixed ``offset``, or none (a random one).
     """
 
     op: str
     axis: int | None = None
     order: int | None = None
     name: str = ""
+    angle: float | None = None
+    offset: float | None = None
 
 
 @dataclass(frozen=True)
@@ -75,12 +90,15 @@ class Transform:
 
     @property
     def is_identity(self) -> bool:
-        return all(t.op == "identity" for t in self.tokens)
+        """Whether every token is the identity element: ``identity``, ``c1``, ``rot0`` (or any
+        whole turn) and ``shift0``. Such a cell is an identity control, as a scan's zero is."""
+        return all(_is_identity(t, self.schema.frame) for t in self.tokens)
 
     @property
     def is_random(self) -> bool:
         """Whether each trajectory gets its own element (general rotation, translation)."""
-        return any((t.op == "rotate" and t.order is None) or t.op == "translate" for t in self.tokens)
+        return any((t.op == "rotate" and t.order is None and t.angle is None)
+                   or (t.op == "translate" and t.offset is None) for t in self.tokens)
 
     def apply(self, columns, R: np.ndarray, b: np.ndarray, row_traj: np.ndarray, fields=None) -> dict[str, np.ndarray]:
         """Act on flat per-row columns with the sampled elements, discrete fields included."""
@@ -121,7 +139,7 @@ class Transform:
                 o = self.schema.frame.origin_vector
                 start = np.einsum("nij,nj->ni", R, anchor0 - o) + o + b
                 step = np.zeros((n, d))
-                step[:, tok.axis] = _wrapped_offset(self.schema.frame, tok.axis, start[:, tok.axis], rng)
+                step[:, tok.axis] = _wrapped_offset(self.schema.frame, tok.axis, start[:, tok.axis], rng, tok.offset)
                 b = b + step
                 continue
             G = _linear(tok, n, d, self.schema.frame, rng)
@@ -130,21 +148,52 @@ class Transform:
         return R, b
 
 
-def _wrapped_offset(frame: Frame, axis: int, start: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def _is_identity(tok: Token, frame: Frame) -> bool:
+    if tok.op == "identity":
+        return True
+    if tok.op == "rotate":
+        if tok.order == 1:
+            return True
+        return tok.angle is not None and np.isclose(np.cos(tok.angle), 1.0, rtol=0.0, atol=1e-15)
+    if tok.op == "translate" and tok.offset is not None:
+        lo, hi = frame.bounds[frame.axes[tok.axis]]
+        return bool(np.isclose(np.mod(tok.offset, hi - lo), 0.0, atol=1e-12))
+    return False
+
+
+def _wrapped_offset(frame: Frame, axis: int, start: np.ndarray, rng: np.random.Generator,
+                    offset: float | None = None) -> np.ndarray:
+    """The step that moves ``start`` by ``offset`` (random in [-W, W] if None), wrapped into the bounds."""
     lo, hi = frame.bounds[frame.axes[axis]]
     width = hi - lo
-    delta = rng.uniform(-width, width, size=start.shape)
+    delta = rng.uniform(-width, width, size=start.shape) if offset is None else np.full(start.shape, offset)
     wrapped = lo + np.mod(start + delta - lo, width)
     return wrapped - start
 
 
 def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) -> np.ndarray:
+    if tok.op == "reflect" and tok.angle is not None:
+        # Across the line at angle phi: rotate by -phi, negate the second in-plane axis, rotate back.
+        i, j = (0, 1) if d == 2 else _PLANE[tok.axis]
+        c, s = np.cos(2.0 * tok.angle), np.sin(2.0 * tok.angle)
+        G = np.broadcast_to(np.eye(d), (n, d, d)).copy()
+        G[:, i, i], G[:, i, j], G[:, j, i], G[:, j, j] = c, s, s, -c
+        return G
     if tok.op == "reflect":
         G = np.broadcast_to(np.eye(d), (n, d, d)).copy()
         G[:, tok.axis, tok.axis] = -1.0
         return G
-    theta = np.full(n, 2.0 * np.pi / tok.order) if tok.order is not None else rng.uniform(-np.pi, np.pi, size=n)
+    if tok.angle is not None:
+        theta = np.full(n, tok.angle)
+    elif tok.order is not None:
+        theta = np.full(n, 2.0 * np.pi / tok.order)
+    else:
+        theta = rng.uniform(-np.pi, np.pi, size=n)
     return rotation_matrices(theta, d, tok.axis)
+
+
+#: The in-plane axes (e1, e2) of a rotation about each axis of a 3d frame, right-handed.
+_PLANE = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
 
 
 def rotation_matrices(theta: np.ndarray, dim: int, axis: int | None) -> np.ndarray:
@@ -155,7 +204,7 @@ def rotation_matrices(theta: np.ndarray, dim: int, axis: int | None) -> np.ndarr
         G = np.empty((n, 2, 2))
         G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = c, -s, s, c
         return G
-    i, j = {0: (1, 2), 1: (2, 0), 2: (0, 1)}[axis]
+    i, j = _PLANE[axis]
     G = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
     G[:, i, i], G[:, i, j], G[:, j, i], G[:, j, j] = c, -s, s, c
     return G
@@ -171,11 +220,16 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
     frame = schema.frame
     tokens = []
     for part in spec.split("+"):
+        fixed = _FIXED.match(part)
+        if fixed:
+            tokens.append(_fixed_token(part, fixed, frame))
+            continue
         m = _TOKEN.match(part)
         if not m:
             raise TransformError(
                 f"unknown transform {part!r} in {spec!r}; use identity, c<n>[_axis], rotate[_axis], "
-                "reflect_<axis> or translate_<axis>, joined with '+'"
+                "reflect_<axis>, translate_<axis>, rot<deg>[_axis], mirror<deg>[_axis] or shift<offset>_<axis>, "
+                "joined with '+'"
             )
         ident, order, c_axis, r_axis, refl_axis, trans_axis = m.groups()
         if ident:
@@ -190,17 +244,7 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
         elif refl_axis is not None:
             tokens.append(Token("reflect", _in_frame(part, refl_axis, frame), name=part))
         else:
-            axis = _in_frame(part, trans_axis, frame)
-            name = frame.axes[axis]
-            if name not in frame.bounds:
-                raise TransformError(
-                    f"{part!r} needs domain bounds for axis {name!r}: add schema.frame.bounds.{name}: [low, high]"
-                )
-            if frame.anchor is None:
-                raise TransformError(
-                    f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
-                )
-            tokens.append(Token("translate", axis, name=part))
+            tokens.append(Token("translate", _translation_axis(part, trans_axis, frame), name=part))
     for f in schema.acted_fields:
         for tok in tokens:
             if f.kind == "discrete" and tok.op in ("reflect", "rotate") and tok.name not in f.permutations:
@@ -218,6 +262,31 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
     if why:
         raise TransformError(f"transform {spec!r} does not fit the frame: {why}")
     return transform
+
+
+def _fixed_token(part: str, m: re.Match, frame: Frame) -> Token:
+    """A rot<deg>, mirror<deg> or shift<offset> token (already matched by ``_FIXED``)."""
+    kind, degrees, axis, offset, shift_axis = m.groups()
+    if offset is not None:
+        return Token("translate", _translation_axis(part, shift_axis, frame), name=part, offset=float(offset))
+    if frame.dim == 1:
+        raise TransformError(f"{part!r}: a 1d frame (axis {frame.axes[0]}) has no rotations or mirror lines; "
+                             "use reflect_ or shift<offset>_")
+    angle = np.deg2rad(float(degrees))
+    op = "rotate" if kind == "rot" else "reflect"
+    return Token(op, _rotation_axis(part, axis, frame), name=part, angle=float(angle))
+
+
+def _translation_axis(part: str, axis: str, frame: Frame) -> int:
+    index = _in_frame(part, axis, frame)
+    name = frame.axes[index]
+    if name not in frame.bounds:
+        raise TransformError(f"{part!r} needs domain bounds for axis {name!r}: add schema.frame.bounds.{name}: [low, high]")
+    if frame.anchor is None:
+        raise TransformError(
+            f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
+        )
+    return index
 
 
 def _in_frame(part: str, axis: str, frame: Frame) -> int:
@@ -239,8 +308,22 @@ def _rotation_axis(part: str, axis: str | None, frame: Frame) -> int | None:
     return _in_frame(part, axis or frame.rotation_axis, frame)
 
 
-def sort_key(name: str) -> tuple[int, str]:
-    """Paper order first, then anything else alphabetically; matched variants follow their base."""
+def sort_key(name: str) -> tuple[int, str, float, str]:
+    """Paper order first, then anything else alphabetically, a scan's elements by their number
+    (rot5 before rot10); matched variants follow their base."""
     base, _, suffix = name.partition("@")
     idx = PAPER_ORDER.index(base) if base in PAPER_ORDER else len(PAPER_ORDER)
-    return (idx, base + ("~" + suffix if suffix else ""))
+    family, value = scan_point(base) or (base, 0.0)
+    return (idx, family, value, base + ("~" + suffix if suffix else ""))
+
+
+def scan_point(name: str) -> tuple[str, float] | None:
+    """A fixed element's scan family and parameter (``rot45_z`` -> ``("rot_z", 45.0)``,
+    ``shift0.5_x`` -> ``("shift_x", 0.5)``); None for any other transform name."""
+    fixed = _FIXED.match(name)
+    if fixed is None:
+        return None
+    kind, degrees, axis, offset, shift_axis = fixed.groups()
+    if offset is not None:
+        return f"shift_{shift_axis}", float(offset)
+    return (f"{kind}_{axis}" if axis else kind), float(degrees)

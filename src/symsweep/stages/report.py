@@ -16,7 +16,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import defaultdict
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +26,8 @@ from rich.table import Table
 from symsweep import tables
 from symsweep.errors import SymsweepError
 from symsweep.plots import heatmap
+from symsweep.results import Row
+from symsweep.stages.scans import write_scans
 from symsweep.store import atomic_path
 from symsweep.tracking import (
     CELL_KEY,
@@ -46,23 +48,6 @@ log = logging.getLogger(__name__)
 
 CONTRACT = ("env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict", "n_test")
 MARKS = {INCONCLUSIVE: "?", CONFOUNDED: "†", FAILED: "✗"}
-
-
-@dataclass
-class Row:
-    env: str
-    policy: str
-    transform: str
-    accuracy: float
-    ci_low: float
-    ci_high: float
-    p_value: float
-    verdict: str
-    n_test: int
-    accuracy_std: float
-    n_seeds: int
-    init_accuracy: float
-    error: str
 
 
 def _latest_per_cell(runs: list) -> list:
@@ -222,13 +207,19 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     if panels:
         with atomic_path(out / "table.png") as tmp:
             heatmap(panels, tmp)
+    children = tracker.children(parent_id)
+    margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
+    scans = write_scans(rows, out, margin)
     summarise(tracker, parent_id, rows, [out / n for n in ("table.md", "table.csv", "table.png", "groups.md")
-                                         if (out / n).exists()])
+                                         if (out / n).exists()] + scans)
     console = console or Console()
     for tab in to_rich(rows):
         console.print(tab)
     console.print(LEGEND)
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
+    for path in scans:
+        if path.suffix == ".md":
+            console.print(path.read_text().split("\n\n| env")[0].strip())
     experiment_id = tracker.client.get_run(parent_id).info.experiment_id
     console.print(f"browse: mlflow ui --backend-store-uri {tracker.uri}, then "
                   f"http://127.0.0.1:5000/{ui_path(experiment_id)}")
