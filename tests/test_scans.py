@@ -28,8 +28,10 @@ def test_a_family_needs_two_points_and_keeps_env_policy_and_order():
 
 
 def test_the_scan_files_hold_every_point_and_the_symmetric_set(tmp_path):
-    written = write_scans(ROWS, tmp_path, margin=0.05)
+    written, found = write_scans(ROWS, tmp_path, margin=0.05)
     assert sorted(p.name for p in written) == ["scan_rot_z.csv", "scan_rot_z.md", "scan_rot_z.png"]
+    assert found == ["scan rot_z, billiard/random: symmetric at 0, 90, 180 (of 4 scanned)",
+                     "scan rot_z, billiard/rl: symmetric at 0 (of 2 scanned)"]
     with open(tmp_path / "scan_rot_z.csv") as fh:
         points = list(csv.DictReader(fh))
     assert [(r["policy"], float(r["value"]), r["verdict"]) for r in points][:4] == [

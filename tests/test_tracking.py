@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from mlflow.exceptions import MlflowException
+
 from symsweep.containers import flatten
 from symsweep.tracking import Tracker, display_name
 from symsweep.verdict import VERDICT_CODES
@@ -45,3 +47,30 @@ def test_a_failed_cell_carries_the_failed_verdict_code(tmp_path):
 def test_verdict_codes_order_by_the_difference_shown():
     assert sorted(VERDICT_CODES, key=VERDICT_CODES.get) == ["symmetric", "inconclusive", "confounded",
                                                             "asymmetric", "failed"]
+
+
+def test_a_dataset_logged_by_two_jobs_at_once_is_retried_not_failed(tmp_path, monkeypatch):
+    """MLflow's get-or-create of a dataset is not atomic: when two jobs log the same rollout file
+    at once, the loser's insert hits the unique index. The retry then finds the row and links it."""
+    tracker = Tracker(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    exp = tracker.ensure_experiment("race", tmp_path / "artifacts")
+    data = tmp_path / "seed0-abc.parquet"
+    data.write_bytes(b"PAR1")
+    with tracker.cell_run(exp, None, "winner", {}) as run:
+        run.log_datasets({"rollout": (data, "abc", {})})
+    real, calls = tracker.client.log_inputs, []
+
+    def lose_the_race_once(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise MlflowException("(sqlite3.IntegrityError) UNIQUE constraint failed: datasets.experiment_id, "
+                                  "datasets.name, datasets.digest")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(tracker.client, "log_inputs", lose_the_race_once)
+    with tracker.cell_run(exp, None, "loser", {}) as run:
+        run.log_datasets({"rollout": (data, "abc", {})})
+    assert len(calls) == 2
+    runs = {r.info.run_name: r for r in tracker.client.search_runs([exp])}
+    assert runs["loser"].info.status == "FINISHED"
+    assert [i.dataset.digest for i in runs["loser"].inputs.dataset_inputs] == ["abc"]

@@ -64,22 +64,26 @@ def variant_name(spec: CellSpec, variant: str = "") -> str:
 def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
     summaries = []
     done = _finished(where, spec.key, spec.name)
+    loaded: tuple[Labelled, Inputs] | None = None
     if done is not None:
         summaries.append(done)
         verdict = done.verdict
     else:
-        data, inputs = _labelled(spec)
-        result = _record(where, spec, spec.key, "", data, inputs)
+        loaded = _labelled(spec)
+        result = _record(where, spec, spec.key, "", *loaded)
         verdict = result.verdict
         summaries.append(CellSummary(spec.name, verdict, result.test.accuracy, "ran"))
     if spec.matching == "on" or (spec.matching == "auto" and verdict == CONFOUNDED):
-        matched = _matched_rerun(spec, where)
+        matched = _matched_rerun(spec, where, loaded)
         if matched is not None:
             summaries.append(matched)
     return summaries
 
 
-def _matched_rerun(spec: CellSpec, where: Where) -> CellSummary | None:
+def _matched_rerun(spec: CellSpec, where: Where, loaded: tuple[Labelled, Inputs] | None) -> CellSummary | None:
+    """The confounded cell again, on the trajectories whose starts both classes share.
+
+    ``loaded`` is the cell's labelled data if the raw cell just ran (else it is read back)."""
     name = variant_name(spec, MATCHED)
     if not spec.init_support:
         log.warning("%s: initial states differ but env %s declares no init_support to match on", spec.name, spec.env_name)
@@ -87,7 +91,7 @@ def _matched_rerun(spec: CellSpec, where: Where) -> CellSummary | None:
     done = _finished(where, spec.matched_key, name)
     if done is not None:
         return done
-    data, inputs = _labelled(spec)  # the files are cached: this only reads them back
+    data, inputs = loaded or _labelled(spec)
     try:
         matched = matched_subset(data, spec.labels.schema, list(spec.init_support), spec.seed)
     except DataError as e:

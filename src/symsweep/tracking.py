@@ -111,13 +111,19 @@ def source_tags() -> dict[str, str]:
     return {k: str(v) for k, v in resolve_tags().items() if k.startswith("mlflow.")}
 
 
+#: Errors a parallel writer can meet that a retry resolves: sqlite's one writer at a time, and
+#: MLflow's get-or-create of a dataset, which is not atomic: two jobs logging the same rollout
+#: file at once both try to insert it, and the loser's retry finds the winner's row.
+_TRANSIENT = ("locked", "unique constraint failed: datasets")
+
+
 def _retry(fn, *args, attempts: int = 8, **kwargs):
-    """sqlite allows one writer at a time; parallel jobs can briefly see 'database is locked'."""
+    """``fn(*args, **kwargs)``, retried with backoff on the transient errors of parallel jobs."""
     for i in range(attempts):
         try:
             return fn(*args, **kwargs)
         except MlflowException as e:
-            if "locked" not in str(e).lower() or i == attempts - 1:
+            if not any(t in str(e).lower() for t in _TRANSIENT) or i == attempts - 1:
                 raise
             time.sleep(0.2 * 2**i)
     return None  # pragma: no cover

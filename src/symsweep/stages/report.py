@@ -83,8 +83,14 @@ def failed_cells(tracker: Tracker, parent_id: str) -> list[str]:
 
 
 def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha: float | None = None) -> list[Row]:
+    """The rows of the sweep ``parent_id``, one per (env, policy, transform)."""
+    return collate_runs(tracker.children(parent_id), margin, alpha)
+
+
+def collate_runs(children: list, margin: float | None = None, alpha: float | None = None) -> list[Row]:
+    """:func:`collate` on a sweep's child runs, already fetched."""
     groups: dict[tuple[str, str, str], list] = defaultdict(list)
-    for r in _latest_per_cell(tracker.children(parent_id)):
+    for r in _latest_per_cell(children):
         t = r.data.tags
         groups[(t.get(ENV, "?"), t.get(POLICY, "?"), t.get(TRANSFORM, "?"))].append(r)
     rows = []
@@ -196,7 +202,8 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     parent_id = parent_id or tracker.latest_parent(experiment)
     if parent_id is None:
         raise SymsweepError(f"no sweep found for experiment {experiment!r} at {tracker.uri}; run `python -m symsweep +experiment={experiment} -m` first")
-    rows = collate(tracker, parent_id)
+    parent, children = tracker.client.get_run(parent_id), tracker.children(parent_id)
+    rows = collate_runs(children)
     out = Path(outputs) / experiment
     tables.write_files(out, {"table.md": to_markdown(rows), "table.tex": to_latex(rows), "table.csv": to_csv(rows)})
     panels = {}
@@ -207,30 +214,24 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     if panels:
         with atomic_path(out / "table.png") as tmp:
             heatmap(panels, tmp)
-    children = tracker.children(parent_id)
     margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
-    scans = write_scans(rows, out, margin)
-    summarise(tracker, parent_id, rows, [out / n for n in ("table.md", "table.csv", "table.png", "groups.md")
-                                         if (out / n).exists()] + scans)
+    scan_files, scan_lines = write_scans(rows, out, margin)
+    summarise(tracker, parent, children, rows, [out / n for n in ("table.md", "table.csv", "table.png")] + scan_files)
     console = console or Console()
     for tab in to_rich(rows):
         console.print(tab)
     console.print(LEGEND)
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
-    for path in scans:
-        if path.suffix == ".md":
-            console.print(path.read_text().split("\n\n| env")[0].strip())
-    experiment_id = tracker.client.get_run(parent_id).info.experiment_id
+    for line in scan_lines:
+        console.print(line)
     console.print(f"browse: mlflow ui --backend-store-uri {tracker.uri}, then "
-                  f"http://127.0.0.1:5000/{ui_path(experiment_id)}")
+                  f"http://127.0.0.1:5000/{ui_path(parent.info.experiment_id)}")
     return rows
 
 
-def summarise(tracker: Tracker, parent_id: str, rows: list[Row], files: list[Path]) -> None:
+def summarise(tracker: Tracker, parent, children: list, rows: list[Row], files: list[Path]) -> None:
     """The sweep's outcome on its parent run, where the UI shows it: how many cells got each
     verdict, how long the sweep took, its tables as artifacts, and the table as its description."""
-    parent = tracker.client.get_run(parent_id)
-    children = tracker.children(parent_id)
     ends = [r.info.end_time for r in children if r.info.end_time]
     metrics: dict[str, float] = {"n_cells": len(rows), **{f"n_{v}": sum(r.verdict == v for r in rows) for v in VERDICT_CODES}}
     if ends:
@@ -239,4 +240,4 @@ def summarise(tracker: Tracker, parent_id: str, rows: list[Row], files: list[Pat
     note = "\n".join([f"**Sweep** `{command}`" if command else "**Sweep**", "",
                       ", ".join(f"{int(metrics[f'n_{v}'])} {v}" for v in VERDICT_CODES if metrics[f"n_{v}"]), "",
                       to_markdown(rows)])
-    tracker.summarise_sweep(parent_id, metrics, note, files)
+    tracker.summarise_sweep(parent.info.run_id, metrics, note, files)

@@ -48,9 +48,11 @@ def symmetric_set(points: list[Point]) -> list[float]:
     return [p.value for p in points if p.row.verdict == SYMMETRIC]
 
 
-def write_scans(rows: list[Row], out: Path, margin: float) -> list[Path]:
-    """The scan files of every family in ``rows``; returns the paths written."""
+def write_scans(rows: list[Row], out: Path, margin: float) -> tuple[list[Path], list[str]]:
+    """The scan files of every family in ``rows``; returns the paths written, and one line per
+    family and env/policy saying what the scan found symmetric."""
     written: list[Path] = []
+    found_lines: list[str] = []
     for family, points in scan_families(rows).items():
         header = ("env", "policy", "value", "accuracy", "ci_low", "ci_high", "verdict", "n_test")
         body = [(p.env, p.policy, p.value, p.row.accuracy, p.row.ci_low, p.row.ci_high, p.row.verdict, p.row.n_test)
@@ -61,8 +63,9 @@ def write_scans(rows: list[Row], out: Path, margin: float) -> list[Path]:
             by_cell[(p.env, p.policy)].append(p)
         for (env, policy), pts in by_cell.items():
             found = symmetric_set(pts)
-            lines.append(f"- **{env}/{policy}**: symmetric at {', '.join(f'{v:g}' for v in found) or 'no scanned value'}"
-                         f" (of {len(pts)} scanned)")
+            said = f"symmetric at {', '.join(f'{v:g}' for v in found) or 'no scanned value'} (of {len(pts)} scanned)"
+            lines.append(f"- **{env}/{policy}**: {said}")
+            found_lines.append(f"scan {family}, {env}/{policy}: {said}")
         lines += ["", tables.markdown(("env", "policy", "value", "accuracy (%)", "95% CI", "verdict"),
                                       ([p.env, p.policy, f"{p.value:g}", f"{100 * p.row.accuracy:.1f}",
                                         f"[{100 * p.row.ci_low:.1f}, {100 * p.row.ci_high:.1f}]", p.row.verdict]
@@ -74,4 +77,4 @@ def write_scans(rows: list[Row], out: Path, margin: float) -> list[Path]:
         with atomic_path(out / f"scan_{family}.png") as tmp:
             scan_plot(curves, margin, UNITS[family.split("_")[0]], f"scan {family}", tmp)
         written += [out / f"scan_{family}.{ext}" for ext in ("csv", "md", "png")]
-    return written
+    return written, found_lines
