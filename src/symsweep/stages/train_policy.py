@@ -44,6 +44,7 @@ from symsweep.store import atomic_path
 
 log = logging.getLogger(__name__)
 
+
 def policy_files(zip_path: Path) -> tuple[Path, Path, Path]:
     """The policy, its observation-normalisation statistics, and its training record."""
     zip_path = Path(zip_path)
