@@ -63,7 +63,7 @@ def variant_name(spec: CellSpec, variant: str = "") -> str:
 
 def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
     summaries = []
-    done = _finished(where, spec.key, spec.name)
+    done = _finished(where, spec.key, variant_name(spec))
     loaded: tuple[Labelled, Inputs] | None = None
     if done is not None:
         summaries.append(done)
@@ -72,7 +72,7 @@ def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
         loaded = _labelled(spec)
         result = _record(where, spec, spec.key, "", *loaded)
         verdict = result.verdict
-        summaries.append(CellSummary(spec.name, verdict, result.test.accuracy, "ran"))
+        summaries.append(CellSummary(variant_name(spec), verdict, result.test.accuracy, "ran"))
     if spec.matching == "on" or (spec.matching == "auto" and verdict == CONFOUNDED):
         matched = _matched_rerun(spec, where, loaded)
         if matched is not None:
@@ -86,7 +86,7 @@ def _matched_rerun(spec: CellSpec, where: Where, loaded: tuple[Labelled, Inputs]
     ``loaded`` is the cell's labelled data if the raw cell just ran (else it is read back)."""
     name = variant_name(spec, MATCHED)
     if not spec.init_support:
-        log.warning("%s: initial states differ but env %s declares no init_support to match on", spec.name, spec.env_name)
+        log.warning("%s: initial states differ but env %s declares no init_support to match on", variant_name(spec), spec.env_name)
         return None
     done = _finished(where, spec.matched_key, name)
     if done is not None:
@@ -102,7 +102,7 @@ def _matched_rerun(spec: CellSpec, where: Where, loaded: tuple[Labelled, Inputs]
         log.warning("%s: every start already lies in init_support, so the confound is in fields it does not "
                     "cover; a matched test would repeat the raw one", name)
         return None
-    log.info("%s: matched initial states keep %d of %d trajectories", spec.name, matched.trajs.n_traj, data.trajs.n_traj)
+    log.info("%s: matched initial states keep %d of %d trajectories", variant_name(spec), matched.trajs.n_traj, data.trajs.n_traj)
     result = _record(where, spec, spec.matched_key, MATCHED, matched, inputs,
                      {"matched_from": data.trajs.n_traj, "n_traj_matched": matched.trajs.n_traj})
     return CellSummary(name, result.verdict, result.test.accuracy, "ran")

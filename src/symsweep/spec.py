@@ -107,7 +107,6 @@ class TestSpec:
 class CellSpec:
     """One sweep cell (env x policy x transform x seed), resolved."""
 
-    name: str
     env_name: str
     policy_name: str
     transform: str

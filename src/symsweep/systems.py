@@ -176,12 +176,17 @@ def dataset_files(env_cfg: DictConfig) -> list[Path]:
 # ---------------------------------------------------------------------- keys and names
 
 
-def rollout_key(cfg: DictConfig) -> str:
+#: Content hashes of a cell's input files, when the caller has them already: hashing a large
+#: dataset once per key would read it several times over at every job's start.
+Fingerprint = dict[str, str] | None
+
+
+def rollout_key(cfg: DictConfig, inputs: Fingerprint = None) -> str:
     return content_hash(
         {
             "env": plain(cfg.env.sim),
             "policy": plain(cfg.policy.agent),
-            "inputs": input_fingerprint(cfg),
+            "inputs": input_fingerprint(cfg) if inputs is None else inputs,
             "n_traj": int(cfg.data.n_traj),
             "stride": int(cfg.data.get("stride", 1)),
             "seed": int(cfg.seed),
@@ -196,19 +201,19 @@ def _rollout_path(cfg: DictConfig, key: str) -> Path:
     return Path(cfg.paths.data) / "rollouts" / cfg.env.name / cfg.policy.name / f"seed{cfg.seed}-{key}.parquet"
 
 
-def cell_key(cfg: DictConfig, variant: str = "") -> str:
+def cell_key(cfg: DictConfig, variant: str = "", inputs: Fingerprint = None) -> str:
     """A hash of everything that decides the cell's result (not where it is logged)."""
-    return content_hash(_cell_content(cfg, variant))
+    return content_hash(_cell_content(cfg, variant, inputs))
 
 
-def pool_key(cfg: DictConfig) -> str:
+def pool_key(cfg: DictConfig, inputs: Fingerprint = None) -> str:
     """The cell key without the seed: cells that share it are repeats the report may pool."""
-    content = _cell_content(cfg, "")
+    content = _cell_content(cfg, "", inputs)
     del content["seed"]
     return content_hash(content)
 
 
-def _cell_content(cfg: DictConfig, variant: str) -> dict:
+def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
     return {
         "env": plain(cfg.env),
         "policy": plain(cfg.policy),
@@ -218,7 +223,7 @@ def _cell_content(cfg: DictConfig, variant: str) -> dict:
         "verdict": plain(cfg.verdict),
         "control": plain(cfg.control),
         "seed": int(cfg.seed),
-        "inputs": input_fingerprint(cfg),
+        "inputs": input_fingerprint(cfg) if inputs is None else inputs,
         "variant": variant,
     }
 
@@ -230,8 +235,9 @@ def cell_name(cfg: DictConfig, variant: str = "") -> str:
 # ---------------------------------------------------------------------- resolution
 
 
-def resolve_source(cfg: DictConfig) -> Source:
+def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
     """Where a cell's trajectories come from: a simulated rollout, or recorded files."""
+    inputs = input_fingerprint(cfg) if inputs is None else inputs
     schema = make_schema(cfg.env)
     if cfg.env.get("path"):
         if cfg.policy.get("agent") is not None:
@@ -242,14 +248,14 @@ def resolve_source(cfg: DictConfig) -> Source:
         t_column = cfg.env.get("t_column")
         id_column = cfg.env.get("traj_id_column", "traj_id")
         key = content_hash(
-            {"files": input_fingerprint(cfg), "columns": schema.columns, "t": t_column, "id": id_column}
+            {"files": inputs, "columns": schema.columns, "t": t_column, "id": id_column}
         )
         return DatasetSpec(
             env_name=str(cfg.env.name), policy_name=str(cfg.policy.name), files=tuple(dataset_files(cfg.env)),
             schema=schema, t_column=t_column, id_column=str(id_column), seed=int(cfg.seed), key=key,
             path=_rollout_path(cfg, key),
         )
-    key = rollout_key(cfg)
+    key = rollout_key(cfg, inputs)
     return RolloutSpec(
         system=system(cfg.env, cfg.policy), schema=schema, n_traj=int(cfg.data.n_traj), seed=int(cfg.seed),
         batch=int(cfg.data.rollout_batch), stride=int(cfg.data.get("stride", 1)),
@@ -277,9 +283,9 @@ def resolve_tests(cfg: DictConfig) -> TestSpec:
 def resolve_cell(cfg: DictConfig) -> CellSpec:
     """One cell's config as the typed spec its stages run on (validating it first)."""
     schema, transform = validate(cfg)
-    source = resolve_source(cfg)
+    inputs = input_fingerprint(cfg)  # hashed once: every key below covers the same files
+    source = resolve_source(cfg, inputs)
     return CellSpec(
-        name=cell_name(cfg),
         env_name=str(cfg.env.name),
         policy_name=str(cfg.policy.name),
         transform=str(cfg.transform.spec),
@@ -289,9 +295,9 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         test=resolve_tests(cfg),
         matching=str(cfg.control.matching),
         init_support=tuple(plain(cfg.env.get("init_support")) or ()),
-        key=cell_key(cfg),
-        matched_key=cell_key(cfg, MATCHED_KEY),
-        pool_key=pool_key(cfg),
+        key=cell_key(cfg, inputs=inputs),
+        matched_key=cell_key(cfg, MATCHED_KEY, inputs),
+        pool_key=pool_key(cfg, inputs),
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
         params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator")
                 for k, v in flatten(cfg[group], group).items()},
