@@ -19,10 +19,36 @@ data:
   rollout_workers: 2      # processes that share a rollout's batches (1: all in this one); same data for any number
   stride: 1               # record every k-th step (the simulator still runs every step)
 
+# How held-out scores become a verdict (docs/verdicts.md). A cell is asymmetric if any of six
+# statistics (accuracy, AUC, tail count; of the GRU and of the trees) beats chance at alpha,
+# Bonferroni within the cell and Holm across the sweep; symmetric only if both discriminators'
+# accuracies are shown inside 0.5 +- margin and the planted control below was detected.
 verdict:
-  margin: 0.05            # equivalence margin eps: symmetric if the CI lies in 0.5 +- eps
-  alpha: 0.01             # asymmetric if the one-sided binomial p < alpha
-  confidence: 0.95
+  margin: 0.05            # eps: "symmetric" rules out a separation of TV > 2 eps = 0.1 by either discriminator
+  alpha: 0.01             # level of "asymmetric" (and of the planted control's detection)
+  confidence: 0.95        # equivalence is tested at (1 - confidence) / 2, as "the 95% CI lies inside the margin"
+  tail_fraction: 0.01     # the tail statistic counts transformed trajectories among the top 1% of test scores (at least 10)
+
+# The second discriminator: gradient-boosted trees (scikit-learn HistGradientBoosting) on each
+# trajectory's min, max, mean, std and first value of every fed feature, and its length. They
+# find an extremum or a start value in one split where the GRU can sit at chance.
+trees:
+  enabled: true
+  max_iter: 300
+  learning_rate: 0.1
+  max_leaf_nodes: 15
+  min_samples_leaf: 5     # a rare violation (2% of 1,250 transformed train trajectories) must fit in a leaf
+  l2_regularization: 0.0
+  n_iter_no_change: 20    # early stopping on the validation split
+  num_threads: 1          # OpenMP threads per job; jobs x threads should not exceed the cores
+
+# No "symmetric" without shown power: the same test on the source's identity labelling with a
+# fraction rho of the transformed class made impossible (stages/sensitivity.py). Rarities are
+# tried smallest first; a cell whose dataset detects none at or below `required` is `underpowered`.
+sensitivity:
+  enabled: true           # false: no planted control, so no cell can be called symmetric
+  rarities: [0.02, 0.05, 0.1, 0.2]
+  required: 0.05
 
 control:
   initial_state: true     # run the two-sample test on initial states alone

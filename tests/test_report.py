@@ -13,13 +13,16 @@ def tracker(tmp_path):
     return Tracker(f"sqlite:///{tmp_path}/mlflow.db")
 
 
-def _cell(tracker, exp, parent, transform, seed, correct, n, verdict, status="FINISHED", config="a"):
+POWER = {"planted_rarity": 0.02, "planted_required": 0.05, "learned": 1.0}
+
+
+def _cell(tracker, exp, parent, transform, seed, correct, n, verdict, status="FINISHED", config="a", extra=POWER):
     tags = {"symsweep.cell_key": f"{transform}-{seed}-{config}", "symsweep.env": "billiard",
             "symsweep.policy": "random", "symsweep.transform": transform, "symsweep.seed": str(seed),
             "symsweep.pool_key": config}
     with tracker.cell_run(exp, parent, f"billiard/random/{transform}/seed{seed}", tags) as run:
         run.log(params={"verdict.margin": 0.05, "verdict.alpha": 0.01, "verdict.confidence": 0.95},
-                metrics={"test_accuracy": correct / n, "n_test": n, "init_accuracy": 0.5},
+                metrics={"test_accuracy": correct / n, "n_test": n, "init_accuracy": 0.5, **extra},
                 tags={"symsweep.verdict": verdict})
         if status == "FAILED":
             raise RuntimeError("diverged")
@@ -61,3 +64,33 @@ def test_a_cell_run_under_two_configurations_reports_the_latest_not_a_blend(trac
         (row,) = collate(tracker, parent)
     assert row.n_test == 800 and row.n_seeds == 1 and row.accuracy == pytest.approx(404 / 800)
     assert "billiard/random/c4 ran under 2 configurations" in caplog.text
+
+
+def test_verdicts_are_holm_corrected_across_the_sweep(tracker):
+    """A p-value that is "asymmetric" alone at alpha = 0.01 is not, among four cells, once
+    Holm multiplies the smallest by four; the CSV keeps both values."""
+    exp = tracker.ensure_experiment("holm")
+    parent = tracker.open_parent(exp, "k", "sweep holm", {})
+    _cell(tracker, exp, parent, "c3", 0, 1900, 2000, "asymmetric", extra={**POWER, "p_asymmetry": 0.004})
+    for t in ("identity", "c2", "c4"):
+        _cell(tracker, exp, parent, t, 0, 1000, 2000, "symmetric", extra={**POWER, "p_asymmetry": 0.5})
+    rows = {r.transform: r for r in collate(tracker, parent)}
+    assert rows["c3"].p_value == pytest.approx(0.004) and rows["c3"].p_adjusted == pytest.approx(0.016)
+    assert rows["c3"].verdict == "inconclusive" and rows["c3"].holm_family == 4
+    assert all(rows[t].verdict == "symmetric" for t in ("identity", "c2", "c4"))
+    header = to_csv(list(rows.values())).splitlines()[0].split(",")
+    assert {"p_adjusted", "p_equivalence_adjusted", "planted_rarity", "trees_accuracy"} <= set(header)
+
+
+def test_no_symmetric_without_shown_power(tracker):
+    exp = tracker.ensure_experiment("power")
+    for power, why in [
+        ({"learned": 1.0}, "no planted control recorded (a run from before it existed)"),
+        ({"planted_required": 0.05, "learned": 1.0}, "the planted violation was never detected"),
+        ({"planted_rarity": 0.1, "planted_required": 0.05, "learned": 1.0}, "detected only above the required rarity"),
+        ({**POWER, "learned": 0.0}, "the GRU never left its starting loss"),
+    ]:
+        parent = tracker.open_parent(exp, why, f"sweep {why}", {})
+        _cell(tracker, exp, parent, "c4", 0, 1000, 2000, "symmetric", extra=power)
+        (row,) = collate(tracker, parent)
+        assert row.verdict == "underpowered", why

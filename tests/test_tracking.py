@@ -45,8 +45,10 @@ def test_a_failed_cell_carries_the_failed_verdict_code(tmp_path):
 
 
 def test_verdict_codes_order_by_the_difference_shown():
-    assert sorted(VERDICT_CODES, key=VERDICT_CODES.get) == ["symmetric", "inconclusive", "confounded",
-                                                            "asymmetric", "failed"]
+    assert sorted(VERDICT_CODES, key=VERDICT_CODES.get) == ["symmetric", "underpowered", "inconclusive",
+                                                            "confounded", "asymmetric", "failed"]
+    # Codes recorded before "underpowered" existed keep their values.
+    assert [VERDICT_CODES[v] for v in ("symmetric", "inconclusive", "confounded", "asymmetric", "failed")] == [0, 1, 2, 3, 4]
 
 
 def test_a_dataset_logged_by_two_jobs_at_once_is_retried_not_failed(tmp_path, monkeypatch):

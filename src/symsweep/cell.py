@@ -19,6 +19,7 @@ from symsweep.spec import CellSpec
 from symsweep.stages.discriminate import CellResult, run_tests
 from symsweep.stages.matching import matched_subset
 from symsweep.stages.rollout import ensure_trajectories
+from symsweep.stages.sensitivity import ensure_sensitivity
 from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.systems import MATCHED
 from symsweep.tracking import (
@@ -159,10 +160,18 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
             task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_epochs)
             result = run_tests(data, spec.labels.schema, spec.test,
                                on_epoch=lambda epoch, *_: bar.update(task, completed=epoch + 1))
+        # The power this cell's "symmetric" would need: shared by every cell of this source
+        # (a matched cell's data is smaller, so it gets its own, at its sizes).
+        result.sensitivity = ensure_sensitivity(spec.sensitivity, spec.test, inputs["rollout"][0], spec.source.key,
+                                                like=data if variant else None)
         run.log_result(result, name, spec.config_yaml)
     t, i = result.test, result.init
     init_txt = f", initial states {i.accuracy:.1%} on {result.init_field} ({i.verdict})" if i is not None else ""
-    log.info("%s: %s, accuracy %.1f%% [%.1f, %.1f], p=%.2g, n_test=%d%s", name, result.verdict.upper(),
-             100 * t.accuracy, 100 * t.ci_low, 100 * t.ci_high, t.p_value, t.n, init_txt)
+    trees = next((d.result.accuracy for d in result.discriminators if d.name == "trees"), None)
+    trees_txt = f", trees {100 * trees:.1f}%" if trees is not None else ""
+    power = result.sensitivity
+    power_txt = f", planted control detected rarity {power.detected:.3g}" if power is not None else ", no planted control"
+    log.info("%s: %s, accuracy %.1f%% [%.1f, %.1f]%s, p=%.2g, n_test=%d%s%s", name, result.verdict.upper(),
+             100 * t.accuracy, 100 * t.ci_low, 100 * t.ci_high, trees_txt, result.p_asymmetry, t.n, init_txt, power_txt)
     return result
 

@@ -42,6 +42,12 @@ class History:
     val_loss: list[float] = field(default_factory=list)
     val_accuracy: list[float] = field(default_factory=list)
     best_epoch: int = -1
+    initial_train_loss: float = math.nan
+
+    @property
+    def learned(self) -> bool:
+        """Whether training ever fitted the train split better than the untrained model."""
+        return bool(self.train_loss) and min(self.train_loss) < self.initial_train_loss - 1e-3
 
 
 class GRUDiscriminator(nn.Module):
@@ -129,7 +135,7 @@ def train(
     # The fused kernel updates all parameters in one call instead of a Python loop over them.
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     loss_fn = nn.BCEWithLogitsLoss()
-    hist = History()
+    hist = History(initial_train_loss=_loss_acc(model, train_split)[0])
     best_state, best_val, waited = copy.deepcopy(model.state_dict()), math.inf, 0
     n = len(train_split)
     for epoch in range(cfg.max_epochs):

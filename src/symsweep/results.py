@@ -26,3 +26,16 @@ class Row:
     n_seeds: int
     init_accuracy: float
     error: str
+    # Added with the two-discriminator rule (docs/verdicts.md); ``p_value`` above is the raw
+    # p-value for asymmetry over all six statistics, ``p_adjusted`` its Holm correction across
+    # the sweep's ``holm_family`` cells; likewise for the equivalence (TOST) p-value.
+    p_adjusted: float = float("nan")
+    p_equivalence: float = float("nan")
+    p_equivalence_adjusted: float = float("nan")
+    holm_family: int = 0
+    trees_accuracy: float = float("nan")
+    gru_auc: float = float("nan")
+    trees_auc: float = float("nan")
+    learned: bool = True
+    planted_rarity: float = float("nan")  # the smallest planted violation detected (NaN: none)
+    planted_required: float = float("nan")  # what "symmetric" needed (NaN: no planted control)

@@ -21,6 +21,7 @@ from symsweep.discriminator import DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
 from symsweep.policies.base import Policy
 from symsweep.schema import Schema
+from symsweep.summary_discriminator import TreesConfig
 from symsweep.transforms import Transform
 
 
@@ -89,6 +90,20 @@ class VerdictSpec:
     margin: float = 0.05
     alpha: float = 0.01
     confidence: float = 0.95
+    tail_fraction: float = 0.01  # the tail statistic counts the top 1% of test scores
+
+
+@dataclass(frozen=True)
+class SensitivitySpec:
+    """The planted-violation control (``stages/sensitivity``): a cell is called symmetric only
+    if the same pipeline, on this dataset's identity labelling with a fraction rho of the
+    transformed class made impossible, detects rho <= ``required``."""
+
+    enabled: bool
+    rarities: tuple[float, ...]  # tried smallest first, until one is detected
+    required: float
+    labels: LabelSpec | None  # the identity labelling of the cell's source (None: disabled)
+    directory: Path  # where each dataset's result is cached
 
 
 @dataclass(frozen=True)
@@ -101,6 +116,7 @@ class TestSpec:
     verdict: VerdictSpec
     initial_state: bool  # also run the initial-state control
     seed: int
+    trees: TreesConfig = field(default_factory=TreesConfig)  # the second discriminator
 
 
 @dataclass(frozen=True)
@@ -114,6 +130,7 @@ class CellSpec:
     source: Source
     labels: LabelSpec
     test: TestSpec
+    sensitivity: SensitivitySpec
     matching: str  # off | auto | on
     init_support: tuple[dict[str, Any], ...]
     key: str  # a hash of everything that decides the result: reruns look cells up by it

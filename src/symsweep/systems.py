@@ -35,6 +35,7 @@ from symsweep.spec import (
     DatasetSpec,
     LabelSpec,
     RolloutSpec,
+    SensitivitySpec,
     Source,
     System,
     TestSpec,
@@ -42,6 +43,7 @@ from symsweep.spec import (
 )
 from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.transform import labelled_key
+from symsweep.summary_discriminator import TreesConfig
 from symsweep.tracking import run_name
 from symsweep.transforms import Transform, parse_transform
 
@@ -221,6 +223,8 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k != "num_threads"},
         "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
         "verdict": plain(cfg.verdict),
+        "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},
+        "sensitivity": plain(cfg.sensitivity),
         "control": plain(cfg.control),
         "seed": int(cfg.seed),
         "inputs": input_fingerprint(cfg) if inputs is None else inputs,
@@ -274,10 +278,22 @@ def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: T
 def resolve_tests(cfg: DictConfig) -> TestSpec:
     return TestSpec(
         discriminator=DiscriminatorConfig(**plain(cfg.discriminator)),
-        verdict=VerdictSpec(float(cfg.verdict.margin), float(cfg.verdict.alpha), float(cfg.verdict.confidence)),
+        verdict=VerdictSpec(**{k: float(v) for k, v in plain(cfg.verdict).items()}),
         initial_state=bool(cfg.control.initial_state),
         seed=int(cfg.seed),
+        trees=TreesConfig(**plain(cfg.trees)),
     )
+
+
+def resolve_sensitivity(cfg: DictConfig, source: Source, schema: Schema) -> SensitivitySpec:
+    """The planted control runs on the source's identity labelling (the identity cell's file)."""
+    sens = cfg.sensitivity
+    rarities = tuple(float(r) for r in sens.rarities)
+    if sens.enabled and (not rarities or any(not 0 < r < 1 for r in rarities)):
+        raise SchemaError(f"sensitivity.rarities must be fractions in (0, 1), got {list(rarities)}")
+    labels = resolve_labels(cfg, source, schema, parse_transform("identity", schema)) if sens.enabled else None
+    return SensitivitySpec(enabled=bool(sens.enabled), rarities=rarities, required=float(sens.required),
+                           labels=labels, directory=Path(cfg.paths.data) / "sensitivity" / cfg.env.name / cfg.policy.name)
 
 
 def resolve_cell(cfg: DictConfig) -> CellSpec:
@@ -293,13 +309,15 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         source=source,
         labels=resolve_labels(cfg, source, schema, transform),
         test=resolve_tests(cfg),
+        sensitivity=resolve_sensitivity(cfg, source, schema),
         matching=str(cfg.control.matching),
         init_support=tuple(plain(cfg.env.get("init_support")) or ()),
         key=cell_key(cfg, inputs=inputs),
         matched_key=cell_key(cfg, MATCHED_KEY, inputs),
         pool_key=pool_key(cfg, inputs),
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
-        params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator")
+        params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator", "trees",
+                                   "sensitivity")
                 for k, v in flatten(cfg[group], group).items()},
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
     )

@@ -54,6 +54,7 @@ REUSED_FROM = "symsweep.reused_from"
 ENV, POLICY, TRANSFORM, SEED = "symsweep.env", "symsweep.policy", "symsweep.transform", "symsweep.seed"
 #: The trajectory test's own verdict, and the initial-state control's (and its most telling field).
 TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init_verdict", "symsweep.init_field"
+PLANTED_FEATURE = "symsweep.planted_feature"  # the feature the planted-violation control used
 #: The content hashes of a cell's rollout and labelled files (also the digests of its inputs).
 DATA_HASH, LABELLED_HASH = "symsweep.data_hash", "symsweep.labelled_hash"
 #: The command that ran a sweep (on its parent run).
@@ -335,8 +336,20 @@ class CellRun:
             "n_train": result.n_train,
             "best_epoch": h.best_epoch,
         }
-        metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5))
+        metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5),
+                       p_asymmetry=result.p_asymmetry, p_equivalence=result.p_equivalence,
+                       learned=float(h.learned), initial_train_loss=h.initial_train_loss)
+        for d in result.discriminators:
+            metrics.update({f"{d.name}_accuracy": d.result.accuracy, f"{d.name}_auc": d.scores.auc,
+                            f"{d.name}_tail_count": d.scores.tail_count, f"{d.name}_tail_expected": d.scores.tail_expected,
+                            f"{d.name}_p_equivalence": d.p_equivalence})
+            metrics.update({f"p_{k}": v for k, v in d.p_values.items()})
         tags = {VERDICT: result.verdict, TEST_VERDICT: t.verdict}
+        if result.sensitivity is not None:
+            s = result.sensitivity
+            metrics.update(planted_rarity=s.detected, planted_required=s.required,
+                           **{f"planted_p_{r:g}": p for r, p in s.tried.items()})
+            tags[PLANTED_FEATURE] = s.feature
         if i is not None:
             metrics.update(init_accuracy=i.accuracy, init_ci_low=i.ci_low, init_ci_high=i.ci_high, init_p_value=i.p_value)
             tags[INIT_VERDICT] = i.verdict

@@ -1,22 +1,27 @@
-"""Stage 3: train the discriminator on a labelled dataset and turn its test score into a verdict.
+"""Stage 3: train the discriminators on a labelled dataset and turn their test scores into a verdict.
 
 Two tests run on the same splits:
 
-* the **trajectory test**: the GRU on whole trajectories, which is the symmetry test;
-* the **initial-state control**: the same test on the first step alone. The method is only a
+* the **trajectory test**: the GRU on whole trajectories (the paper's test, whose accuracy is
+  the paper's number) and gradient-boosted trees on per-trajectory summaries, each scored by
+  accuracy, AUC and a tail count on the held-out split (:mod:`symsweep.two_sample`); the cell
+  is decided on all six together (:func:`symsweep.verdict.cell_verdict`);
+* the **initial-state control**: the GRU on the first step alone. The method is only a
   test of the dynamics when the transform leaves the initial distribution unchanged; if the
   control can tell the starts apart, the verdict is ``confounded``. It runs on all fed fields
   together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
   start position under a translation) is easily lost among many unrelated features.
 
-When the control fires, :mod:`symsweep.stages.matching` gives the cell a matched re-run.
+When the control fires, :mod:`symsweep.stages.matching` gives the cell a matched re-run;
+:mod:`symsweep.stages.sensitivity` shows, on planted violations, what the test can detect.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -25,21 +30,25 @@ from symsweep.discriminator import (
     History,
     Split,
     Standardiser,
-    count_correct,
+    predict_logits,
     train,
 )
 from symsweep.discriminator_inputs import feature_groups, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema import Schema
-from symsweep.seeding import derive_seed
+from symsweep.seeding import derive_seed, rng_for
 from symsweep.spec import TestSpec, VerdictSpec
+from symsweep.summary_discriminator import TreesConfig, fit_scores, summarise
+from symsweep.two_sample import ScoreTests, bonferroni_min, equivalence_p, score_tests
 from symsweep.verdict import (
     ASYMMETRIC,
     CONFOUNDED,
     INCONCLUSIVE,
     SYMMETRIC,
     TestResult,
+    cell_verdict,
     decide,
+    equivalence_alpha,
     inside_margin,
 )
 
@@ -48,43 +57,127 @@ log = logging.getLogger(__name__)
 EpochCallback = Callable[[int, float, float, float], None]
 
 
+@dataclass(frozen=True)
+class Discriminated:
+    """One discriminator's held-out outcome: accuracy (with its binomial test) and the
+    permutation statistics of its scores."""
+
+    name: str  # gru | trees
+    result: TestResult
+    scores: ScoreTests
+    p_equivalence: float  # TOST: accuracy inside 0.5 +- margin
+
+    @property
+    def p_values(self) -> dict[str, float]:
+        return {f"{self.name}_accuracy": self.result.p_value, f"{self.name}_auc": self.scores.auc_p,
+                f"{self.name}_tail": self.scores.tail_p}
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """The planted-violation control of a cell's dataset (``stages/sensitivity``)."""
+
+    required: float  # the rarity that must be detected for "symmetric"
+    alpha: float
+    tried: dict[float, float]  # rarity -> the planted cell's p-value for asymmetry
+    feature: str  # the feature the plant made impossible
+
+    @property
+    def detected(self) -> float:
+        """The smallest rarity detected (NaN: none was)."""
+        hits = [r for r, p in self.tried.items() if p < self.alpha]
+        return min(hits) if hits else math.nan
+
+    @property
+    def shown(self) -> bool:
+        return self.detected <= self.required
+
+
 @dataclass
 class CellResult:
-    test: TestResult
+    test: TestResult  # the GRU's: the paper's number
     history: History
     init: TestResult | None
     n_train: int
     n_val: int
+    discriminators: tuple[Discriminated, ...] = ()
+    rule: VerdictSpec = field(default_factory=VerdictSpec)
     init_field: str = ""  # which start test was most telling ("all" or a field name)
+    sensitivity: Sensitivity | None = None  # None: no planted control shown for this cell
+
+    @property
+    def p_values(self) -> dict[str, float]:
+        return {k: v for d in self.discriminators for k, v in d.p_values.items()}
+
+    @property
+    def p_asymmetry(self) -> float:
+        """Some statistic of some discriminator beat chance (Bonferroni over all of them)."""
+        return bonferroni_min(list(self.p_values.values()))
+
+    @property
+    def p_equivalence(self) -> float:
+        """Every discriminator's accuracy lies inside the margin (an intersection-union test:
+        the largest of their TOST p-values, with no correction needed)."""
+        return max(d.p_equivalence for d in self.discriminators)
 
     @property
     def verdict(self) -> str:
         if self.init is not None and self.init.verdict == ASYMMETRIC:
             return CONFOUNDED
-        return self.test.verdict
+        sensitive = self.sensitivity is not None and self.sensitivity.shown
+        return cell_verdict(self.p_asymmetry, self.p_equivalence, self.history.learned, sensitive,
+                            self.rule.alpha, equivalence_alpha(self.rule.confidence))
 
 
-def classifier_test(
-    x: np.ndarray,
-    lengths: np.ndarray,
-    data: Labelled,
-    disc: DiscriminatorConfig,
-    verdict: VerdictSpec,
-    seed: int,
-    on_epoch: EpochCallback | None = None,
-) -> tuple[TestResult, History]:
-    """Train on the train split, early-stop on validation, score the held-out test split."""
+def _splits(x: np.ndarray, lengths: np.ndarray, data: Labelled) -> tuple[Split, Split, Split]:
+    """Train, validation and test as tensors, standardised on the train split's real steps."""
     tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
     norm = Standardiser(x[tr], lengths[tr])
+    return tuple(Split.from_numpy(norm(x[m]), lengths[m], data.label[m]) for m in (tr, va, te))
 
-    def split(mask: np.ndarray) -> Split:
-        return Split.from_numpy(norm(x[mask]), lengths[mask], data.label[mask])
 
-    train_split, val_split, test_split = split(tr), split(va), split(te)
+def gru_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig, seed: int,
+               on_epoch: EpochCallback | None = None) -> tuple[np.ndarray, History]:
+    """Train on the train split, early-stop on validation; the test split's logits."""
+    train_split, val_split, test_split = _splits(x, lengths, data)
     model, hist = train(train_split, val_split, disc, seed, on_epoch)
-    correct = count_correct(model, test_split)
-    result = decide(correct, len(test_split), verdict.margin, verdict.alpha, verdict.confidence)
-    return result, hist
+    return predict_logits(model, test_split).numpy().astype(np.float64), hist
+
+
+def trees_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, cfg: TreesConfig, seed: int) -> np.ndarray:
+    summary = summarise(x, lengths)
+    tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
+    return fit_scores(summary[tr], data.label[tr], summary[va], data.label[va], summary[te], cfg, seed)
+
+
+def outcome(name: str, scores: np.ndarray, labels: np.ndarray, rule: VerdictSpec, seed: int) -> Discriminated:
+    """What a discriminator's test scores show: accuracy (threshold at zero) and the rest."""
+    correct = int(((scores > 0) == labels.astype(bool)).sum())
+    result = decide(correct, len(labels), rule.margin, rule.alpha, rule.confidence)
+    stats = score_tests(scores, labels, rule.tail_fraction, rng_for(seed, "ties", name))
+    return Discriminated(name, result, stats, equivalence_p(correct, len(labels), rule.margin))
+
+
+def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig,
+                    verdict: VerdictSpec, seed: int, on_epoch: EpochCallback | None = None) -> tuple[TestResult, History]:
+    """The GRU's accuracy test alone (what the initial-state control runs)."""
+    logits, hist = gru_scores(x, lengths, data, disc, seed, on_epoch)
+    labels = data.label[data.split == TEST]
+    correct = int(((logits > 0) == labels.astype(bool)).sum())
+    return decide(correct, len(labels), verdict.margin, verdict.alpha, verdict.confidence), hist
+
+
+def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
+               on_epoch: EpochCallback | None = None) -> CellResult:
+    """The trajectory test on features already built: both discriminators, every statistic."""
+    labels = data.label[data.split == TEST]
+    logits, hist = gru_scores(x, lengths, data, spec.discriminator, derive_seed(spec.seed, "train"), on_epoch)
+    found = [outcome("gru", logits, labels, spec.verdict, spec.seed)]
+    if spec.trees.enabled:
+        scores = trees_scores(x, lengths, data, spec.trees, derive_seed(spec.seed, "trees"))
+        found.append(outcome("trees", scores, labels, spec.verdict, spec.seed))
+    return CellResult(test=found[0].result, history=hist, init=None, n_train=data.count(TRAIN),
+                      n_val=data.count(VAL), discriminators=tuple(found), rule=spec.verdict)
 
 
 def run_tests(
@@ -95,19 +188,11 @@ def run_tests(
 ) -> CellResult:
     """The trajectory test and (if enabled) the initial-state control on one labelled dataset."""
     x, lengths = padded_features(data.trajs, schema)
-    test, hist = classifier_test(x, lengths, data, spec.discriminator, spec.verdict,
-                                 derive_seed(spec.seed, "train"), on_epoch)
-    init, init_field = None, ""
+    result = score_cell(x, lengths, data, spec, on_epoch)
     if spec.initial_state:
-        init, init_field = initial_state_control(x, lengths, data, schema, spec.discriminator, spec.verdict, spec.seed)
-    return CellResult(
-        test=test,
-        history=hist,
-        init=init,
-        n_train=data.count(TRAIN),
-        n_val=data.count(VAL),
-        init_field=init_field,
-    )
+        result.init, result.init_field = initial_state_control(x, lengths, data, schema, spec.discriminator,
+                                                               spec.verdict, spec.seed)
+    return result
 
 
 def initial_state_control(

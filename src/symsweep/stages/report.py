@@ -27,6 +27,7 @@ from symsweep import tables
 from symsweep.errors import SymsweepError
 from symsweep.plots import heatmap
 from symsweep.results import Row
+from symsweep.spec import VerdictSpec
 from symsweep.stages.scans import write_scans
 from symsweep.store import atomic_path
 from symsweep.tracking import (
@@ -42,12 +43,23 @@ from symsweep.tracking import (
     ui_path,
 )
 from symsweep.transforms import sort_key
-from symsweep.verdict import CONFOUNDED, FAILED, INCONCLUSIVE, SYMMETRIC, VERDICT_CODES, decide
+from symsweep.two_sample import bonferroni_min, equivalence_p, holm
+from symsweep.verdict import (
+    CONFOUNDED,
+    FAILED,
+    INCONCLUSIVE,
+    SYMMETRIC,
+    UNDERPOWERED,
+    VERDICT_CODES,
+    cell_verdict,
+    decide,
+    equivalence_alpha,
+)
 
 log = logging.getLogger(__name__)
 
 CONTRACT = ("env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict", "n_test")
-MARKS = {INCONCLUSIVE: "?", CONFOUNDED: "†", FAILED: "✗"}
+MARKS = {INCONCLUSIVE: "?", CONFOUNDED: "†", FAILED: "✗", UNDERPOWERED: "°"}
 
 
 def _latest_per_cell(runs: list) -> list:
@@ -88,41 +100,92 @@ def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha
 
 
 def collate_runs(children: list, margin: float | None = None, alpha: float | None = None) -> list[Row]:
-    """:func:`collate` on a sweep's child runs, already fetched."""
+    """:func:`collate` on a sweep's child runs, already fetched.
+
+    Each row is decided again here, after Holm's correction across every row of the sweep
+    (the family the report names): a sweep of twenty cells tests twenty hypotheses, and its
+    "asymmetric" and "symmetric" verdicts must hold for the table as a whole."""
     groups: dict[tuple[str, str, str], list] = defaultdict(list)
     for r in _latest_per_cell(children):
         t = r.data.tags
         groups[(t.get(ENV, "?"), t.get(POLICY, "?"), t.get(TRANSFORM, "?"))].append(r)
-    rows = []
+    rows, rules = [], []
     for (env, policy, transform), runs in groups.items():
         runs = _one_configuration((env, policy, transform), runs)
         ok = [r for r in runs if r.info.status == "FINISHED" and "n_test" in r.data.metrics]
         if not ok:
             err = next((r.data.tags.get(ERROR, "") for r in runs if r.data.tags.get(ERROR)), "not finished")
             rows.append(Row(env, policy, transform, math.nan, math.nan, math.nan, math.nan, FAILED, 0, math.nan, 0, math.nan, err))
+            rules.append(None)
             continue
-        m = [r.data.metrics for r in ok]
-        n = int(sum(x["n_test"] for x in m))
-        correct = int(round(sum(x["test_accuracy"] * x["n_test"] for x in m)))
         params = ok[0].data.params
-        res = decide(
-            correct,
-            n,
+        rule = VerdictSpec(
             margin=float(params.get("verdict.margin", 0.05) if margin is None else margin),
             alpha=float(params.get("verdict.alpha", 0.01) if alpha is None else alpha),
             confidence=float(params.get("verdict.confidence", 0.95)),
         )
-        confounded = any(r.data.tags.get(VERDICT) == CONFOUNDED for r in ok)
-        verdict = CONFOUNDED if confounded else (res.verdict if len(ok) > 1 else ok[0].data.tags.get(VERDICT, res.verdict))
-        accs = [x["test_accuracy"] for x in m]
-        inits = [x["init_accuracy"] for x in m if "init_accuracy" in x]
-        rows.append(
-            Row(env, policy, transform, res.accuracy, res.ci_low, res.ci_high, res.p_value, verdict, n,
-                float(np.std(accs)) if len(accs) > 1 else 0.0, len(ok),
-                float(np.mean(inits)) if inits else math.nan, "")
-        )
+        rows.append(_pooled((env, policy, transform), ok, rule))
+        rules.append(rule)
+    _correct_for_sweep(rows, rules)
     rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy))
     return rows
+
+
+def _pooled(cell: tuple[str, str, str], ok: list, rule: VerdictSpec) -> Row:
+    """One row from a cell's finished repeats: their test sets are independent, so the pooled
+    correct counts are binomial, and "some statistic fired" over seeds is Bonferroni's."""
+    m = [r.data.metrics for r in ok]
+    n = int(sum(x["n_test"] for x in m))
+
+    def pooled_correct(metric: str) -> int | None:
+        if not all(metric in x for x in m):
+            return None
+        return int(round(sum(x[metric] * x["n_test"] for x in m)))
+
+    gru = decide(pooled_correct("test_accuracy"), n, rule.margin, rule.alpha, rule.confidence)
+    trees_correct = pooled_correct("trees_accuracy")
+    # Runs recorded before the six-statistic rule carry only the GRU's accuracy.
+    p_asym = [x.get("p_asymmetry", gru.p_value if len(m) == 1 else math.nan) for x in m]
+    p_asymmetry = p_asym[0] if len(m) == 1 else bonferroni_min(p_asym)
+    if not math.isfinite(p_asymmetry):
+        p_asymmetry = gru.p_value
+    p_equiv = [equivalence_p(gru.correct, n, rule.margin)]
+    if trees_correct is not None:
+        p_equiv.append(equivalence_p(trees_correct, n, rule.margin))
+    required = [x.get("planted_required", math.nan) for x in m]
+    detected = [x.get("planted_rarity", math.nan) for x in m]
+    planted = max(detected) if all(math.isfinite(d) for d in detected) else math.nan
+    accs = [x["test_accuracy"] for x in m]
+    inits = [x["init_accuracy"] for x in m if "init_accuracy" in x]
+    confounded = any(r.data.tags.get(VERDICT) == CONFOUNDED for r in ok)
+    return Row(
+        *cell, gru.accuracy, gru.ci_low, gru.ci_high, p_asymmetry, CONFOUNDED if confounded else "", n,
+        float(np.std(accs)) if len(accs) > 1 else 0.0, len(ok), float(np.mean(inits)) if inits else math.nan, "",
+        p_equivalence=max(p_equiv),
+        trees_accuracy=trees_correct / n if trees_correct is not None and n else math.nan,
+        gru_auc=_mean_metric(m, "gru_auc"), trees_auc=_mean_metric(m, "trees_auc"),
+        learned=all(x.get("learned", 1.0) > 0 for x in m),
+        planted_rarity=planted, planted_required=min(required) if all(math.isfinite(q) for q in required) else math.nan,
+    )
+
+
+def _mean_metric(metrics: list[dict], name: str) -> float:
+    values = [x[name] for x in metrics if name in x]
+    return float(np.mean(values)) if len(values) == len(metrics) else math.nan
+
+
+def _correct_for_sweep(rows: list[Row], rules: list[VerdictSpec | None]) -> None:
+    """Holm-adjust the rows' p-values over the sweep, then give each row its verdict."""
+    live = [i for i, rule in enumerate(rules) if rule is not None]
+    p_adj = holm([rows[i].p_value for i in live])
+    eq_adj = holm([rows[i].p_equivalence for i in live])
+    for i, pa, pe in zip(live, p_adj, eq_adj, strict=True):
+        row, rule = rows[i], rules[i]
+        row.p_adjusted, row.p_equivalence_adjusted, row.holm_family = pa, pe, len(live)
+        if row.verdict == CONFOUNDED:
+            continue
+        sensitive = row.planted_rarity <= row.planted_required  # False when either is NaN
+        row.verdict = cell_verdict(pa, pe, row.learned, sensitive, rule.alpha, equivalence_alpha(rule.confidence))
 
 
 def cell_text(row: Row, bold: tuple[str, str] = ("", "")) -> str:
@@ -151,7 +214,9 @@ def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[s
     return out
 
 
-LEGEND = "Test accuracy (%); bold: symmetric (95% CI inside 0.5±margin); ? inconclusive; † confounded (initial states differ); ✗ failed."
+LEGEND = ("GRU test accuracy (%); bold: symmetric (both discriminators inside 0.5±margin, planted violation detected); "
+          "° underpowered (no difference, but no power shown); ? inconclusive; † confounded (initial states differ); "
+          "✗ failed. Verdicts are Holm-corrected over the sweep's cells.")
 
 
 def _pivot(rows: list[Row], bold: tuple[str, str]) -> list[tuple[str, list[str], list[list[str]]]]:
@@ -221,6 +286,9 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     for tab in to_rich(rows):
         console.print(tab)
     console.print(LEGEND)
+    family = max((r.holm_family for r in rows), default=0)
+    console.print(f"multiple testing: Holm over the {family} cells of this sweep (parent run {parent_id}), "
+                  "for both the asymmetry and the equivalence p-values (table.csv: p_adjusted, p_equivalence_adjusted)")
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
     for line in scan_lines:
         console.print(line)
