@@ -69,6 +69,8 @@ stages:
       - conf/config.yaml:
           - verdict
           - control
+          - trees
+          - sensitivity
     outs:
       - outputs/${experiment}/sweep.json:
           cache: false

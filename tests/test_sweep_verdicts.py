@@ -31,12 +31,13 @@ def test_billiard_without_gravity(workdir):
     for t in ("c3", "c8", "rotate"):
         assert verdict[t] == "asymmetric", (t, table[("billiard", "random", t)])
     assert verdict["translate_x"] == "confounded"
-    # Matching must make the starts indistinguishable (the initial-state control goes quiet).
-    # The matched verdict itself is not asserted: under coarsened exact matching it came out
-    # symmetric (49.9%, n_test 832) although translations are not a symmetry of the walled
-    # box; see docs/billiard.md. That is an open question, not a settled physics check.
+    # Matching must make the starts indistinguishable (the initial-state control goes quiet),
+    # and the translation must then read asymmetric: a translated trajectory bounces where no
+    # wall is, and 52.5% of them leave the box. The GRU alone once read it symmetric (49.9%,
+    # n_test 832, best epoch 0 after ~100 gradient steps); issue 12's rule may not.
     matched = table[("billiard", "random", "translate_x@matched")]
-    assert matched["verdict"] != "confounded" and abs(float(matched["init_accuracy"]) - 0.5) < 0.05, matched
+    assert abs(float(matched["init_accuracy"]) - 0.5) < 0.05, matched
+    assert matched["verdict"] == "asymmetric", matched
     row = table[("billiard", "random", "identity")]
     assert float(row["ci_low"]) <= float(row["accuracy"]) <= float(row["ci_high"])
     assert int(row["n_test"]) == 2250
