@@ -15,7 +15,7 @@ from tests.helpers.cli import read_table, run_cli
 
 # The quick sweep's sizes with a larger test split: 2,250 test trajectories put the 95%
 # interval's half-width near 0.021, so a symmetric cell is called symmetric ~99% of the time.
-# The discriminator keeps its defaults: the matched translation needs the full patience.
+# The discriminators keep their defaults.
 SIZES = ["data.n_traj=5000", "data.splits.train=0.45", "data.splits.val=0.1", "data.splits.test=0.45"]
 
 pytestmark = pytest.mark.slow
