@@ -5,11 +5,12 @@ What it measures
 Two numbers, side by side in one run, on the same in-memory random tensors:
 
 (a) **training loop** -- :func:`symsweep.discriminator.train` itself, called with a
-    :class:`~symsweep.discriminator.DiscriminatorConfig` of ``max_epochs=--epochs``,
-    ``batch_size=128``, ``num_threads=--threads`` and a patience larger than the epoch count
-    (so it never stops early), on :class:`~symsweep.discriminator.Split` objects built with
+    :class:`~symsweep.discriminator.DiscriminatorConfig` whose step budget is ``--epochs``
+    epochs' worth of batches (``min_steps = max_steps``, one validation per epoch's worth of
+    steps), ``batch_size=128`` and ``num_threads=--threads``, on :class:`~symsweep.discriminator.Split` objects built with
     ``Split.from_numpy`` from random features and random 0/1 labels. A separate validation
-    split of 10% the size is passed too, because ``train`` evaluates it every epoch. Only
+    split of 10% the size is passed too, because ``train`` evaluates it (and, once, the
+    untrained model on the train split). Only
     *training* sequence-steps are counted (``n * T * epochs``), but the whole call is
     timed, so model construction, state-dict copies, shuffling, gathering the batches,
     the embedding and head layers, the loss, Adam and validation are all charged to it.
@@ -71,12 +72,14 @@ def time_training(
     train_split: Split, val_split: Split, epochs: int, threads: int, seed: int
 ) -> float:
     """Seconds for one whole ``symsweep.discriminator.train`` call."""
+    per_epoch = math.ceil(len(train_split) / BATCH_SIZE)
     cfg = DiscriminatorConfig(
         embed_dim=EMBED_DIM,
         hidden_dim=HIDDEN_DIM,
         batch_size=BATCH_SIZE,
-        max_epochs=epochs,
-        patience=epochs + 1_000_000,  # never stops early
+        min_steps=epochs * per_epoch,  # runs the whole budget
+        max_steps=epochs * per_epoch,
+        eval_every=per_epoch,
         num_threads=threads,
     )
     t0 = time.perf_counter()

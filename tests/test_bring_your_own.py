@@ -15,7 +15,7 @@ from tests.helpers.cli import read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
-TINY = ["data.n_traj=300", "discriminator.max_epochs=3"]
+TINY = ["data.n_traj=300", "discriminator.max_steps=9"]
 
 
 def test_gymnasium_env_by_id_end_to_end(workdir):
@@ -76,7 +76,7 @@ def test_sb3_policy_file(workdir):
     model.learn(total_timesteps=64)
     model.save(workdir / "car_ppo.zip")
     args = ["-m", "symsweep", "env=mountain_car", "policy=sb3", f"policy.agent.path={workdir / 'car_ppo.zip'}",
-            "transform=identity", "data.n_traj=60", "discriminator.max_epochs=2", "experiment_name=sb3"]
+            "transform=identity", "data.n_traj=60", "discriminator.max_steps=6", "experiment_name=sb3"]
     r = run_cli(args, workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "mountain_car/sb3/identity/seed0" in r.stdout

@@ -15,7 +15,7 @@ from tests.helpers.cli import ROOT, read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
-TINY = ["data.n_traj=60", "discriminator.max_epochs=2", "experiment_name=tiny"]
+TINY = ["data.n_traj=60", "discriminator.max_steps=6", "experiment_name=tiny"]
 
 
 @pytest.fixture(scope="module")

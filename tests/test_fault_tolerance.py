@@ -14,7 +14,7 @@ from tests.helpers.cli import read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
-TINY = ["data.n_traj=200", "discriminator.max_epochs=2"]
+TINY = ["data.n_traj=200", "discriminator.max_steps=6"]
 
 
 def _cells(workdir, experiment: str) -> list:

@@ -22,7 +22,7 @@ from tests.helpers.mlflow_server import ADMIN, PASSWORD, mlflow_server
 
 pytestmark = pytest.mark.slow
 
-TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_epochs=2"]
+TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6"]
 CREDENTIALS = {"MLFLOW_TRACKING_USERNAME": ADMIN, "MLFLOW_TRACKING_PASSWORD": PASSWORD}
 
 
@@ -100,7 +100,7 @@ def test_cell_names_lead_with_the_transform_and_the_verdict_is_a_metric(runs):
 def test_every_setting_that_decides_a_cell_is_a_flat_param(runs):
     _, _, cells = runs
     p = cells[0].data.params
-    assert p["data.n_traj"] == "200" and p["discriminator.max_epochs"] == "2"
+    assert p["data.n_traj"] == "200" and p["discriminator.max_steps"] == "6"
     assert p["env.sim.horizon"] == "64" and p["policy.agent.std"] == "2.0"
     assert p["control.matching"] == "auto" and p["verdict.margin"] == "0.05"
     assert p["data.splits.test"] == "0.4" and p["env.schema.fields.pos.kind"] == "point"

@@ -21,7 +21,7 @@ from tests.helpers.cli import run_cli
 
 pytestmark = pytest.mark.slow
 
-ARGS = ["-m", "symsweep", "transform=identity,c2,c4,c8", "data.n_traj=400", "discriminator.max_epochs=4",
+ARGS = ["-m", "symsweep", "transform=identity,c2,c4,c8", "data.n_traj=400", "discriminator.max_steps=12",
         "experiment_name=killed", "-m"]
 
 

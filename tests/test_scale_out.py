@@ -8,7 +8,7 @@ from hydra import compose, initialize_config_dir
 from symsweep.sweep import config_dir
 from tests.helpers.cli import read_table, run_cli
 
-TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_epochs=2"]
+TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6"]
 
 
 def test_slurm_launcher_config_composes_to_hydras_submitit_slurm_launcher():

@@ -137,7 +137,7 @@ def test_tiny_uav_sweep_with_a_trained_policy_end_to_end(workdir):
     assert r.returncode == 0, r.stderr[-3000:]
     assert (workdir / "data/policies/uav_rl.zip").is_file()
     r = run_cli(["-m", "symsweep", "+experiment=uav_wind", "transform=identity,rotate_z", "data.n_traj=300",
-                 "discriminator.max_epochs=3", "-m"], workdir)
+                 "discriminator.max_steps=9", "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/uav_wind/table.csv")
     assert {(p, t) for (_, p, t) in table} >= {(p, t) for p in ("random", "rl") for t in ("identity", "rotate_z")}
@@ -171,7 +171,7 @@ def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(work
     tiny_training = ('policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",'
                      '"train.pretrain.episodes=32","train.pretrain.epochs=1"]')
     r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity,c4", "data.n_traj=120",
-                 "discriminator.max_epochs=2", tiny_training, "-m"], workdir)
+                 "discriminator.max_steps=6", tiny_training, "-m"], workdir)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-4000:]
     for name in ("pusher_rl1", "pusher_rl2"):

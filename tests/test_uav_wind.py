@@ -192,7 +192,7 @@ def test_tiny_uav_sweep_end_to_end(workdir):
             "transform=identity,rotate_x,reflect_z",
             "data.n_traj=300",
             "data.rollout_batch=150",
-            "discriminator.max_epochs=3",
+            "discriminator.max_steps=9",
             "-m",
         ],
         workdir,

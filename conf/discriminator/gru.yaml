@@ -4,7 +4,15 @@ hidden_dim: 32
 num_layers: 1
 lr: 0.003
 batch_size: 128
-max_epochs: 60
-patience: 12
-weight_decay: 0.0
+# The schedule is counted in gradient steps (mini-batches), so a small dataset gets as many
+# updates as a large one: the old budget (60 epochs, patience 12 epochs) gave the billiard
+# matched translation's 1,052 training trajectories ~120 steps, and it stopped at chance
+# (49.9%); with these it reads 76.2% (benchmarks/discriminator_schedule.py, docs/benchmarks.md).
+min_steps: 600            # floor: no early stop before it (capped by max_steps). That matched
+                          # cell kept improving to step 1000; floors of 600, 1000 and 1500 all
+                          # found that model, and 600 stops a symmetric cell soonest
+max_steps: 2000           # ceiling: ~40 s for a billiard cell (64 steps) on one busy core
+eval_every: 50            # steps between validation evaluations (points of the learning curve)
+patience: 300             # steps after the floor without a new best validation loss, then stop
+weight_decay: 0.0         # 1e-2 froze the pusher GRU at chance (loss 0.693 throughout)
 num_threads: 1            # torch threads per job; jobs x threads should not exceed the cores

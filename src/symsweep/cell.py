@@ -156,9 +156,10 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
                         "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **(extra_params or {})})
         run.log_datasets(inputs)
         with progress_bar() as bar:
-            task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_epochs)
+            # Counted in gradient steps: training may stop early, after its min_steps floor.
+            task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_steps)
             result = run_tests(data, spec.labels.schema, spec.test,
-                               on_epoch=lambda epoch, *_: bar.update(task, completed=epoch + 1))
+                               on_epoch=lambda step, *_: bar.update(task, completed=step))
         run.log_result(result, name, spec.config_yaml)
     t, i = result.test, result.init
     init_txt = f", initial states {i.accuracy:.1%} on {result.init_field} ({i.verdict})" if i is not None else ""

@@ -25,23 +25,66 @@ from symsweep.errors import TrainingError
 
 @dataclass
 class DiscriminatorConfig:
+    """Sizes, optimiser and the training schedule, which is counted in gradient steps.
+
+    An epoch-based budget gives a small dataset few steps (1,052 trajectories at batch 128 is
+    9 steps an epoch), so training stopped before it found a signal a threshold finds. Steps
+    give every dataset the same floor: training runs at least ``min_steps`` (capped by
+    ``max_steps``), evaluates the validation split every ``eval_every`` steps, and after the
+    floor stops once ``patience`` steps have passed without a new best validation loss. The
+    model returned is the one with the best validation loss (the untrained model included).
+    """
+
     embed_dim: int = 8
     hidden_dim: int = 32
     num_layers: int = 1
     lr: float = 3e-3
     batch_size: int = 128
-    max_epochs: int = 60
-    patience: int = 12
+    min_steps: int = 600
+    max_steps: int = 2000
+    eval_every: int = 50
+    patience: int = 300  # in gradient steps, not evaluations
     weight_decay: float = 0.0
     num_threads: int = 1
 
 
+#: How far (in nats) some train loss must fall below the untrained baseline for ``learned``.
+LEARNED_TOL = 0.01
+
+
 @dataclass
 class History:
+    """One entry per evaluation: the step it was taken after, the mean training loss of the
+    batches since the previous evaluation, and the validation loss and accuracy.
+
+    ``initial_train_loss`` is the untrained model's loss on the whole train split, and
+    ``chance_loss`` the loss of the best constant guess (the entropy of the train labels).
+    """
+
     train_loss: list[float] = field(default_factory=list)
     val_loss: list[float] = field(default_factory=list)
     val_accuracy: list[float] = field(default_factory=list)
-    best_epoch: int = -1
+    steps: list[int] = field(default_factory=list)
+    best_step: int = -1  # 0: no step beat the untrained model on validation loss
+    initial_train_loss: float = math.nan
+    chance_loss: float = math.nan
+
+    @property
+    def learned(self) -> bool:
+        """Did training fit the train split at all?
+
+        True when some recorded train loss lies more than :data:`LEARNED_TOL` nats below the
+        lower of ``initial_train_loss`` and ``chance_loss``: beating the untrained model only
+        by shrinking its initial logits toward a constant guess does not count. A run with no
+        recorded loss (no steps) has not learned. A symmetric verdict from a discriminator
+        that has not learned says nothing: it could not even fit its own training data.
+        """
+        if not self.train_loss:
+            return False
+        base = min(self.initial_train_loss, self.chance_loss)
+        if not math.isfinite(base):
+            base = self.initial_train_loss if math.isfinite(self.initial_train_loss) else self.chance_loss
+        return bool(min(self.train_loss) < base - LEARNED_TOL)
 
 
 class GRUDiscriminator(nn.Module):
@@ -110,6 +153,11 @@ def _loss_acc(model: nn.Module, split: Split) -> tuple[float, float]:
     return loss, acc
 
 
+def _label_entropy(y: torch.Tensor) -> float:
+    p = float(y.mean()) if len(y) else 0.5
+    return 0.0 if p in (0.0, 1.0) else -(p * math.log(p) + (1 - p) * math.log(1 - p))
+
+
 def train(
     train_split: Split,
     val_split: Split,
@@ -117,10 +165,14 @@ def train(
     seed: int,
     on_epoch: Callable[[int, float, float, float], None] | None = None,
 ) -> tuple[GRUDiscriminator, History]:
-    """Adam on BCE-with-logits, early-stopped on validation loss; returns the best model.
+    """Adam on BCE-with-logits for a budget of gradient steps; returns the best model.
 
-    ``seed`` fixes the initialisation and the batch order. A non-finite loss raises
-    :class:`TrainingError` so the cell is recorded as failed with its reason.
+    Mini-batches are drawn from reshuffled epochs; every ``eval_every`` steps (and at the last
+    step) the validation split is scored and ``on_epoch(step, train_loss, val_loss, val_acc)``
+    is called, ``step`` counting from 1. Training stops at ``max_steps``, or once at least
+    ``min(min_steps, max_steps)`` steps are done and ``patience`` steps have passed since the
+    best validation loss. ``seed`` fixes the initialisation and the batch order. A non-finite
+    loss raises :class:`TrainingError` so the cell is recorded as failed with its reason.
     """
     torch.set_num_threads(max(1, int(cfg.num_threads)))
     gen = torch.Generator().manual_seed(seed)
@@ -129,36 +181,47 @@ def train(
     # The fused kernel updates all parameters in one call instead of a Python loop over them.
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     loss_fn = nn.BCEWithLogitsLoss()
-    hist = History()
-    best_state, best_val, waited = copy.deepcopy(model.state_dict()), math.inf, 0
-    n = len(train_split)
-    for epoch in range(cfg.max_epochs):
-        model.train()
-        perm = torch.randperm(n, generator=gen)
-        total = 0.0
-        for i in range(0, n, cfg.batch_size):
-            idx = perm[i : i + cfg.batch_size]
-            opt.zero_grad(set_to_none=True)
-            loss = loss_fn(model(train_split.x[idx], train_split.mask[idx]), train_split.y[idx])
-            loss.backward()
-            opt.step()
-            total += loss.item() * len(idx)
-        train_loss = total / n
+    hist = History(chance_loss=_label_entropy(train_split.y))
+    hist.initial_train_loss, _ = _loss_acc(model, train_split)
+    best_val, _ = _loss_acc(model, val_split)
+    best_state, hist.best_step = copy.deepcopy(model.state_dict()), 0
+    n, bs = len(train_split), max(1, int(cfg.batch_size))
+    max_steps = max(0, int(cfg.max_steps))
+    floor = min(int(cfg.min_steps), max_steps)
+    every = max(1, int(cfg.eval_every))
+    step, total, count, perm, pos = 0, 0.0, 0, None, n
+    model.train()
+    while step < max_steps and n > 0:
+        if pos >= n:  # a new epoch: reshuffle
+            perm, pos = torch.randperm(n, generator=gen), 0
+        idx = perm[pos : pos + bs]
+        pos += bs
+        opt.zero_grad(set_to_none=True)
+        loss = loss_fn(model(train_split.x[idx], train_split.mask[idx]), train_split.y[idx])
+        loss.backward()
+        opt.step()
+        step += 1
+        total += loss.item()
+        count += 1
+        if step % every and step < max_steps:
+            continue
+        train_loss = total / count
+        total, count = 0.0, 0
         if not math.isfinite(train_loss):
-            raise TrainingError(f"training loss became {train_loss} at epoch {epoch}; lower discriminator.lr")
+            raise TrainingError(f"training loss became {train_loss} by step {step}; lower discriminator.lr")
         val_loss, val_acc = _loss_acc(model, val_split)
+        model.train()
+        hist.steps.append(step)
         hist.train_loss.append(train_loss)
         hist.val_loss.append(val_loss)
         hist.val_accuracy.append(val_acc)
         if on_epoch is not None:
-            on_epoch(epoch, train_loss, val_loss, val_acc)
+            on_epoch(step, train_loss, val_loss, val_acc)
         if val_loss < best_val - 1e-4:
-            best_val, waited, hist.best_epoch = val_loss, 0, epoch
+            best_val, hist.best_step = val_loss, step
             best_state = copy.deepcopy(model.state_dict())
-        else:
-            waited += 1
-            if waited >= cfg.patience:
-                break
+        elif step >= floor and step - hist.best_step >= cfg.patience:
+            break
     model.load_state_dict(best_state)
     return model, hist
 

@@ -15,18 +15,20 @@ from symsweep.discriminator import History  # noqa: E402
 
 def learning_curve(hist: History, title: str, path: Path) -> Path:
     fig, ax = plt.subplots(1, 2, figsize=(8, 3))
-    epochs = np.arange(len(hist.train_loss))
-    ax[0].plot(epochs, hist.train_loss, label="train")
-    ax[0].plot(epochs, hist.val_loss, label="validation")
-    ax[0].set(xlabel="epoch", ylabel="BCE loss")
+    steps = np.asarray(hist.steps) if len(hist.steps) == len(hist.train_loss) else np.arange(len(hist.train_loss))
+    ax[0].plot(steps, hist.train_loss, label="train")
+    ax[0].plot(steps, hist.val_loss, label="validation")
+    if np.isfinite(hist.initial_train_loss):
+        ax[0].axhline(hist.initial_train_loss, color="C0", ls=":", lw=0.8, label="train, untrained")
+    ax[0].set(xlabel="gradient step", ylabel="BCE loss")
     ax[0].legend()
-    ax[1].plot(epochs, hist.val_accuracy, color="C2", marker=".", clip_on=False)
+    ax[1].plot(steps, hist.val_accuracy, color="C2", marker=".", clip_on=False)
     ax[1].axhline(0.5, color="grey", ls="--", lw=0.8)
     # Headroom above 1.0: a cell that separates perfectly must not vanish into the frame.
-    ax[1].set(xlabel="epoch", ylabel="validation accuracy", ylim=(0.4, 1.03))
-    if hist.best_epoch >= 0:
+    ax[1].set(xlabel="gradient step", ylabel="validation accuracy", ylim=(0.4, 1.03))
+    if hist.best_step >= 0:
         for a in ax:
-            a.axvline(hist.best_epoch, color="grey", ls=":", lw=0.8)
+            a.axvline(hist.best_step, color="grey", ls=":", lw=0.8)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=80, format="png")

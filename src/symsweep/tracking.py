@@ -289,13 +289,16 @@ class CellRun:
         self.tracker, self.run_id = tracker, run_id
 
     def log(self, params: dict[str, Any] | None = None, metrics: dict[str, float] | None = None,
-            tags: dict[str, str] | None = None, steps: dict[str, list[float]] | None = None) -> None:
+            tags: dict[str, str] | None = None, steps: dict[str, list[float]] | None = None,
+            step_at: list[int] | None = None) -> None:
         """Batched writes (as few as MLflow's per-request limits allow): fewer sqlite
-        transactions, so parallel jobs rarely contend."""
+        transactions, so parallel jobs rarely contend. ``steps``' values are logged at the
+        MLflow steps ``step_at`` (their indices when it is missing or of another length)."""
         now = int(time.time() * 1000)
         ms = [Metric(k, float(v), now, 0) for k, v in (metrics or {}).items() if v is not None and math.isfinite(float(v))]
         for k, values in (steps or {}).items():
-            ms += [Metric(k, float(v), now, i) for i, v in enumerate(values) if math.isfinite(float(v))]
+            at = step_at if step_at is not None and len(step_at) == len(values) else range(len(values))
+            ms += [Metric(k, float(v), now, int(i)) for i, v in zip(at, values, strict=True) if math.isfinite(float(v))]
         ps = [Param(k, str(v)[:6000]) for k, v in (params or {}).items()]
         ts = [RunTag(k, str(v)) for k, v in (tags or {}).items()]
         for i in range(max(-(-len(ms) // _MAX_METRICS), -(-len(ps) // _MAX_PARAMS), -(-len(ts) // _MAX_TAGS), 1)):
@@ -333,7 +336,9 @@ class CellRun:
             "p_value": t.p_value,
             "n_test": t.n,
             "n_train": result.n_train,
-            "best_epoch": h.best_epoch,
+            "best_step": h.best_step,
+            "initial_train_loss": h.initial_train_loss,
+            "learned": float(h.learned),
         }
         metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5))
         tags = {VERDICT: result.verdict, TEST_VERDICT: t.verdict}
@@ -342,7 +347,8 @@ class CellRun:
             tags[INIT_VERDICT] = i.verdict
             tags[INIT_FIELD] = result.init_field
         self.log(metrics=metrics, tags=tags,
-                 steps={"train_loss": h.train_loss, "val_loss": h.val_loss, "val_accuracy": h.val_accuracy})
+                 steps={"train_loss": h.train_loss, "val_loss": h.val_loss, "val_accuracy": h.val_accuracy},
+                 step_at=h.steps)
         with tempfile.TemporaryDirectory() as tmp:
             cfg_file = Path(tmp) / "config.yaml"
             cfg_file.write_text(config_yaml)

@@ -1,0 +1,89 @@
+"""The discriminator's step-budgeted schedule and its ``learned`` flag, on tiny in-memory data."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from symsweep.discriminator import DiscriminatorConfig, History, Split, train
+
+
+def _split(rng: np.random.Generator, n: int, T: int = 8, F: int = 3, separable: bool = False) -> Split:
+    y = rng.integers(0, 2, size=n)
+    x = rng.standard_normal((n, T, F)).astype(np.float32)
+    if separable:  # class 1 has one large spike in feature 0: a max-pool finds it at once
+        x[y == 1, 1, 0] += 6.0  # step 1 is inside every trajectory (lengths >= T // 2)
+    lengths = rng.integers(T // 2, T + 1, size=n)
+    return Split.from_numpy(x, lengths, y)
+
+
+def _cfg(**kw) -> DiscriminatorConfig:
+    base = dict(embed_dim=4, hidden_dim=8, batch_size=16, min_steps=60, max_steps=200, eval_every=10, patience=20)
+    return DiscriminatorConfig(**{**base, **kw})
+
+
+def test_the_floor_holds_on_tiny_data():
+    """12 trajectories are one batch an epoch: an epoch budget would give a handful of steps;
+    the step floor gives min_steps whatever the validation loss does."""
+    rng = np.random.default_rng(0)
+    tr, va = _split(rng, 12), _split(rng, 6)
+    _, hist = train(tr, va, _cfg(min_steps=60, patience=1), seed=0)
+    assert hist.steps[-1] >= 60
+    assert hist.steps == sorted(hist.steps) and hist.steps[0] == 10
+    assert len(hist.train_loss) == len(hist.val_loss) == len(hist.val_accuracy) == len(hist.steps)
+
+
+def test_max_steps_caps_the_run_and_the_floor():
+    rng = np.random.default_rng(1)
+    tr, va = _split(rng, 40), _split(rng, 10)
+    _, hist = train(tr, va, _cfg(min_steps=500, max_steps=25, eval_every=10), seed=0)
+    assert hist.steps == [10, 20, 25]  # the last step is always evaluated
+
+
+def test_patience_stops_after_the_floor():
+    rng = np.random.default_rng(2)
+    tr, va = _split(rng, 40), _split(rng, 40)
+    _, hist = train(tr, va, _cfg(min_steps=30, max_steps=10_000, patience=20, lr=0.0), seed=0)
+    # lr 0: the validation loss never improves on the untrained model's (best_step 0), so the
+    # run stops at the first evaluation at or after the floor.
+    assert hist.best_step == 0 and hist.steps[-1] == 30
+
+
+def test_same_seed_same_model_and_history():
+    rng = np.random.default_rng(3)
+    tr, va = _split(rng, 50, separable=True), _split(rng, 20, separable=True)
+    m1, h1 = train(tr, va, _cfg(), seed=7)
+    m2, h2 = train(tr, va, _cfg(), seed=7)
+    assert h1.train_loss == h2.train_loss and h1.val_loss == h2.val_loss and h1.best_step == h2.best_step
+    for a, b in zip(m1.state_dict().values(), m2.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+    _, h3 = train(tr, va, _cfg(), seed=8)
+    assert h3.train_loss != h1.train_loss
+
+
+def test_learned_is_false_without_updates_on_noise():
+    rng = np.random.default_rng(4)
+    tr, va = _split(rng, 64), _split(rng, 32)
+    _, hist = train(tr, va, _cfg(lr=0.0), seed=0)
+    assert math.isfinite(hist.initial_train_loss) and hist.chance_loss == pytest.approx(
+        -(tr.y.mean() * math.log(tr.y.mean()) + (1 - tr.y.mean()) * math.log(1 - tr.y.mean())).item(), rel=1e-5)
+    assert not hist.learned
+
+
+def test_learned_is_true_on_a_separable_toy_set():
+    rng = np.random.default_rng(5)
+    tr, va = _split(rng, 128, separable=True), _split(rng, 64, separable=True)
+    model, hist = train(tr, va, _cfg(lr=1e-2, min_steps=150, max_steps=300), seed=0)
+    assert hist.learned
+    assert hist.best_step > 0 and max(hist.val_accuracy) > 0.9
+
+
+def test_learned_rule_edges():
+    assert not History().learned  # no steps at all
+    h = History(train_loss=[0.69], initial_train_loss=0.75, chance_loss=0.693)
+    assert not h.learned  # only shrank the initial logits toward the constant guess
+    h.train_loss.append(0.6)
+    assert h.learned
