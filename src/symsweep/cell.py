@@ -157,9 +157,10 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
                         "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **(extra_params or {})})
         run.log_datasets(inputs)
         with progress_bar() as bar:
-            task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_epochs)
+            # Counted in gradient steps: training may stop early, after its min_steps floor.
+            task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_steps)
             result = run_tests(data, spec.labels.schema, spec.test,
-                               on_epoch=lambda epoch, *_: bar.update(task, completed=epoch + 1))
+                               on_epoch=lambda step, *_: bar.update(task, completed=step))
         # The power this cell's "symmetric" would need: shared by every cell of this source
         # (a matched cell's data is smaller, so it gets its own, at its sizes).
         result.sensitivity = ensure_sensitivity(spec.sensitivity, spec.test, inputs["rollout"][0], spec.source.key,
