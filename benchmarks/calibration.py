@@ -5,13 +5,13 @@ with the identity (the null holds exactly) and runs both discriminators and ever
 as a sweep cell would, then runs the planted-violation control at each rarity. It prints:
 
 * the identity cells' false-"asymmetric" rate at alpha, with its exact 95% interval;
-* how often each planted rarity was detected (the power the "symmetric" verdict rests on);
+* how often each planted rarity (``--rarities``) was detected: the power "symmetric" rests on;
 * how often each statistic alone fired on the identity cells (each should be near alpha);
 * the wall time per cell, trained and tested.
 
 Usage::
 
-    python benchmarks/calibration.py --seeds 20 [hydra overrides, e.g. data.n_traj=5000]
+    python benchmarks/calibration.py --seeds 20 [--rarities 0.02 0.05] [hydra overrides, e.g. data.n_traj=2000]
 
 It reports; it does not gate (``tests/test_calibration.py`` gates, at small sizes).
 """
@@ -42,6 +42,8 @@ from tests.helpers.config import compose_config  # noqa: E402
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--rarities", type=float, nargs="*", default=[0.02],
+                    help="planted rarities to try on every seed (each costs one more training)")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -51,7 +53,7 @@ def main() -> None:
             cfg = compose_config("transform=identity", f"seed={seed}", f"paths.data={tmp}", "control.initial_state=false",
                                  *args.overrides)
             spec = resolve_cell(cfg)
-            rarities, alpha = spec.sensitivity.rarities, spec.test.verdict.alpha
+            rarities, alpha = tuple(args.rarities), spec.test.verdict.alpha
             data = read_labelled(ensure_labelled(spec.labels, ensure_trajectories(spec.source), spec.source.key),
                                  spec.labels.schema)
             t0 = time.perf_counter()

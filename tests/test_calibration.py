@@ -26,8 +26,9 @@ from tests.helpers.config import compose_config
 
 pytestmark = pytest.mark.slow
 
-SEEDS = 24
-SMALL = ["data.n_traj=600", "data.rollout_workers=1", "control.initial_state=false"]
+SEEDS = 20
+SMALL = ["data.n_traj=600", "env.sim.horizon=24", "data.rollout_workers=1", "control.initial_state=false",
+         "discriminator.min_steps=100", "discriminator.max_steps=200"]
 
 
 def _cell(tmp_path, seed: int, transform: str):

@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sklearn.ensemble import HistGradientBoostingClassifier
 from threadpoolctl import threadpool_limits
 
 SUMMARIES = ("min", "max", "mean", "std", "first")
@@ -61,6 +60,9 @@ def fit_scores(train_x: np.ndarray, train_y: np.ndarray, val_x: np.ndarray, val_
                test_x: np.ndarray, cfg: TreesConfig, seed: int) -> np.ndarray:
     """Fit on train, stop early on validation, and return the test split's decision scores
     (log-odds: positive means "transformed")."""
+    # Lazy: sklearn.ensemble takes ~1-3 s to import, which every CLI start would pay.
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
     model = HistGradientBoostingClassifier(
         max_iter=cfg.max_iter,
         learning_rate=cfg.learning_rate,
