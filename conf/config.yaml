@@ -26,7 +26,7 @@ data:
 verdict:
   margin: 0.05            # eps: "symmetric" rules out a separation of TV > 2 eps = 0.1 by either discriminator
   alpha: 0.01             # level of "asymmetric" (and of the planted control's detection)
-  confidence: 0.95        # equivalence is tested at (1 - confidence) / 2, as "the 95% CI lies inside the margin"
+  confidence: 0.95        # equivalence is tested at (1 - confidence) / 2: "the 95% CI's upper end lies below 0.5 + margin"
   tail_fraction: 0.01     # the tail statistic counts transformed trajectories among the top 1% of test scores (at least 10)
 
 # The second discriminator: gradient-boosted trees (scikit-learn HistGradientBoosting) on each

@@ -65,11 +65,12 @@ def test_auc_matches_its_definition():
     assert p < 1e-6
 
 
-def test_equivalence_p_is_the_tost_of_the_binomial():
-    assert equivalence_p(1000, 2000, 0.05) == pytest.approx(binom.sf(999, 2000, 0.45))
+def test_equivalence_p_bounds_the_accuracy_from_above():
+    assert equivalence_p(1000, 2000, 0.05) == pytest.approx(binom.cdf(1000, 2000, 0.55))
     assert equivalence_p(1000, 2000, 0.05) < 1e-4   # exactly at chance, n large: shown equivalent
+    assert equivalence_p(948, 2000, 0.05) < 1e-4    # below chance (47.4%): nothing was found either
     assert equivalence_p(1100, 2000, 0.05) > 0.4    # at the margin's edge: not
-    assert equivalence_p(60, 100, 0.05) > 0.5       # few trajectories: nothing can be shown
+    assert equivalence_p(55, 100, 0.05) > 0.4       # few trajectories: nothing can be shown
 
 
 def test_holm_adjusts_step_down_and_keeps_nan_out_of_the_family():

@@ -28,7 +28,7 @@ class Row:
     error: str
     # Added with the two-discriminator rule (docs/verdicts.md); ``p_value`` above is the raw
     # p-value for asymmetry over all six statistics, ``p_adjusted`` its Holm correction across
-    # the sweep's ``holm_family`` cells; likewise for the equivalence (TOST) p-value.
+    # the sweep's ``holm_family`` cells; likewise for the equivalence p-value.
     p_adjusted: float = float("nan")
     p_equivalence: float = float("nan")
     p_equivalence_adjusted: float = float("nan")

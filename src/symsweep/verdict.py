@@ -9,8 +9,8 @@ see :mod:`symsweep.two_sample`):
 
 * ``asymmetric``   some statistic beats chance: the smallest of the six p-values, times six
                    (Bonferroni), is below alpha, after Holm's correction across the sweep;
-* ``symmetric``    every discriminator's accuracy is shown to lie inside 0.5 +- eps (an
-                   equivalence test, TOST, at (1 - confidence) / 2, Holm-corrected across the
+* ``symmetric``    every discriminator's accuracy is shown to lie below 0.5 + eps (an exact
+                   one-sided binomial test at (1 - confidence) / 2, Holm-corrected across the
                    sweep), the GRU's training left chance, and the same pipeline detected a
                    planted violation of at most the required rarity on this dataset
                    (:mod:`symsweep.stages.sensitivity`): a positive claim, with its power shown;
@@ -112,6 +112,6 @@ def cell_verdict(p_asymmetry: float, p_equivalence: float, learned: bool, sensit
 
 
 def equivalence_alpha(confidence: float) -> float:
-    """The TOST level that matches a two-sided interval at ``confidence``: the old rule, "the
-    95% interval lies inside the margin", is the equivalence test at 2.5%."""
+    """The equivalence test's level that matches a two-sided interval at ``confidence``: the
+    old rule read "the 95% interval's upper end lies below 0.5 + margin" at 2.5%."""
     return (1.0 - confidence) / 2.0

@@ -65,7 +65,7 @@ class Discriminated:
     name: str  # gru | trees
     result: TestResult
     scores: ScoreTests
-    p_equivalence: float  # TOST: accuracy inside 0.5 +- margin
+    p_equivalence: float  # accuracy shown below 0.5 + margin (two_sample.equivalence_p)
 
     @property
     def p_values(self) -> dict[str, float]:
@@ -117,7 +117,7 @@ class CellResult:
     @property
     def p_equivalence(self) -> float:
         """Every discriminator's accuracy lies inside the margin (an intersection-union test:
-        the largest of their TOST p-values, with no correction needed)."""
+        the largest of their equivalence p-values, with no correction needed)."""
         return max(d.p_equivalence for d in self.discriminators)
 
     @property
