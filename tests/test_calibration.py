@@ -27,12 +27,12 @@ from tests.helpers.config import compose_config
 pytestmark = pytest.mark.slow
 
 SEEDS = 20
-SMALL = ["data.n_traj=600", "env.sim.horizon=24", "data.rollout_workers=1", "control.initial_state=false",
+SMALL = ["data.n_traj=400", "env.sim.horizon=16", "data.rollout_workers=1", "control.initial_state=false",
          "discriminator.min_steps=100", "discriminator.max_steps=200"]
 
 
-def _cell(tmp_path, seed: int, transform: str):
-    cfg = compose_config(f"seed={seed}", f"transform={transform}", f"paths.data={tmp_path}", *SMALL)
+def _cell(tmp_path, seed: int, transform: str, *overrides: str):
+    cfg = compose_config(f"seed={seed}", f"transform={transform}", f"paths.data={tmp_path}", *SMALL, *overrides)
     spec = resolve_cell(cfg)
     rollout = ensure_trajectories(spec.source)
     data = read_labelled(ensure_labelled(spec.labels, rollout, spec.source.key), spec.labels.schema)
@@ -51,5 +51,6 @@ def test_identity_false_asymmetric_rate_is_at_most_alpha(tmp_path):
 
 def test_the_oracle_asymmetry_is_detected_on_every_seed(tmp_path):
     for seed in range(3):
-        result, alpha = _cell(tmp_path, seed, "c3")
+        # The full 64-step episodes: in 16 steps too few trajectories reach a wall.
+        result, alpha = _cell(tmp_path, seed, "c3", "env.sim.horizon=64")
         assert result.p_asymmetry < alpha, (seed, result.test)

@@ -79,12 +79,13 @@ def test_billiard_without_gravity(workdir):
 def test_billiard_with_gravity(workdir):
     r = run_cli(
         ["-m", "symsweep", "+experiment=quick", "env=billiard_gravity",
-         "transform=identity,reflect_x,reflect_y,c2,c4", *SIZES, "-m"],
+         "transform=identity,reflect_x,reflect_y", *SIZES, "-m"],
         workdir,
     )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     verdict = {t: row["verdict"] for (_, _, t), row in read_table(workdir / "outputs/quick/table.csv").items()}
     assert verdict["identity"] == "symmetric"
     assert verdict["reflect_x"] == "symmetric"
-    for t in ("reflect_y", "c2", "c4"):
-        assert verdict[t] == "asymmetric", t
+    # Gravity along -y breaks the y reflection (and with it C2 and C4, which contain it; the
+    # quick sweep above covers those, and three cells keep this test inside CI's budget).
+    assert verdict["reflect_y"] == "asymmetric"
