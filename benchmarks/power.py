@@ -1,6 +1,7 @@
 """How many test trajectories a cell needs before it reads asymmetric: the paper's rule
-(the GRU's accuracy alone, binomial p < alpha) against symsweep's (six statistics of two
-discriminators, Bonferroni), side by side on the same trained models.
+(the GRU's accuracy alone, binomial p < alpha), the GRU's three statistics (accuracy, AUC,
+tail count; Bonferroni), and symsweep's (six statistics of two discriminators), side by side
+on the same trained models.
 
 Each discriminator is trained once on the cell's full train split. Then, for growing test
 sizes, the test split is subsampled (balanced, 40 draws per size) and both rules are applied
@@ -60,18 +61,19 @@ def main() -> None:
     pos, neg = np.flatnonzero(labels == 1), np.flatnonzero(labels == 0)
     rng = rng_for(spec.seed, "power-benchmark")
     sizes = [n for n in (50, 100, 200, 400, 800, 1600, 3200) if n <= 2 * min(len(pos), len(neg))]
-    first = {"paper (GRU accuracy)": None, "symsweep (6 statistics)": None}
+    first = {"paper (GRU accuracy)": None, "GRU, 3 statistics": None, "symsweep (6 statistics)": None}
     print(f"{spec.env_name}/{spec.policy_name}/{spec.transform}: n_test {len(labels)}, alpha {alpha}")
-    print("n_test  paper  symsweep   (fraction of draws detected)")
+    print("n_test  paper  GRU-3  symsweep   (fraction of draws detected)")
     for n in sizes:
-        hits = np.zeros(2)
+        hits = np.zeros(3)
         for d in range(DRAWS):
             idx = np.concatenate([rng.choice(pos, n // 2, replace=False), rng.choice(neg, n // 2, replace=False)])
             g = outcome("gru", gru[idx], labels[idx], rule, spec.seed + d)
             t = outcome("trees", trees[idx], labels[idx], rule, spec.seed + d)
-            hits += [g.result.p_value < alpha, bonferroni_min([*g.p_values.values(), *t.p_values.values()]) < alpha]
+            hits += [g.result.p_value < alpha, bonferroni_min(list(g.p_values.values())) < alpha,
+                     bonferroni_min([*g.p_values.values(), *t.p_values.values()]) < alpha]
         rate = hits / DRAWS
-        print(f"{n:6d}  {rate[0]:5.2f}  {rate[1]:8.2f}")
+        print(f"{n:6d}  {rate[0]:5.2f}  {rate[1]:5.2f}  {rate[2]:8.2f}")
         for name, r in zip(first, rate, strict=True):
             if first[name] is None and r >= TARGET:
                 first[name] = n
