@@ -22,9 +22,12 @@ install: $(BIN)/python
 demo: install
 	$(BIN)/python -m symsweep +experiment=quick -m
 
+# Two pytest workers, one test file each at a time (--dist loadfile keeps a file's
+# module-scoped fixtures on one worker): the end-to-end tests spend much of their time in
+# process start-up and MLflow, so two files side by side keep both cores busy.
 test: install
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 test-fast: install
 	$(BIN)/python -m pytest -q -m "not slow"

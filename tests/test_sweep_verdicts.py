@@ -68,12 +68,7 @@ def test_billiard_without_gravity(workdir):
     assert len(client.get_metric_history(c4.info.run_id, "val_accuracy")) >= 2
     arts = {a.path for a in client.list_artifacts(c4.info.run_id)}
     assert {"config.yaml", "learning_curve.png"} <= arts
-
-    # A rerun of the same sweep trains nothing: every cell is already finished.
-    again = run_cli(["-m", "symsweep", "+experiment=quick", *SIZES, "-m"], workdir)
-    assert again.returncode == 0, again.stderr[-3000:]
-    assert again.stdout.count(", skipped)") + again.stdout.count(", reused)") == 10
-    assert "ran)" not in again.stdout
+    # That a rerun trains nothing is tested on a smaller sweep in tests/test_resume.py.
 
 
 def test_billiard_with_gravity(workdir):
