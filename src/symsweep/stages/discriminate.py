@@ -150,21 +150,24 @@ def trees_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, cfg: TreesC
     return fit_scores(summary[tr], data.label[tr], summary[va], data.label[va], summary[te], cfg, seed)
 
 
+def accuracy_test(scores: np.ndarray, labels: np.ndarray, rule: VerdictSpec) -> TestResult:
+    """The paper's statistic: accuracy of the scores thresholded at zero, as a binomial test."""
+    correct = int(((scores > 0) == labels.astype(bool)).sum())
+    return decide(correct, len(labels), rule.margin, rule.alpha, rule.confidence)
+
+
 def outcome(name: str, scores: np.ndarray, labels: np.ndarray, rule: VerdictSpec, seed: int) -> Discriminated:
     """What a discriminator's test scores show: accuracy (threshold at zero) and the rest."""
-    correct = int(((scores > 0) == labels.astype(bool)).sum())
-    result = decide(correct, len(labels), rule.margin, rule.alpha, rule.confidence)
+    result = accuracy_test(scores, labels, rule)
     stats = score_tests(scores, labels, rule.tail_fraction, rng_for(seed, "ties", name))
-    return Discriminated(name, result, stats, equivalence_p(correct, len(labels), rule.margin))
+    return Discriminated(name, result, stats, equivalence_p(result.correct, result.n, rule.margin))
 
 
 def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig,
                     verdict: VerdictSpec, seed: int, on_epoch: EpochCallback | None = None) -> tuple[TestResult, History]:
     """The GRU's accuracy test alone (what the initial-state control runs)."""
     logits, hist = gru_scores(x, lengths, data, disc, seed, on_epoch)
-    labels = data.label[data.split == TEST]
-    correct = int(((logits > 0) == labels.astype(bool)).sum())
-    return decide(correct, len(labels), verdict.margin, verdict.alpha, verdict.confidence), hist
+    return accuracy_test(logits, data.label[data.split == TEST], verdict), hist
 
 
 def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
