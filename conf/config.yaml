@@ -5,6 +5,7 @@ defaults:
   - policy: random
   - transform: identity
   - discriminator: gru
+  - override hydra/sweeper: closure
   - _self_
 
 # MLflow experiment name, and outputs/<experiment>/ for the tables.
@@ -75,6 +76,10 @@ mlflow:
 
 report:
   on_multirun_end: true
+  # After the sweep, run the elements its groups predict but no cell tested, as more cells of
+  # the same sweep (groups.md then checks them: a predicted element that reads asymmetric is a
+  # contradiction). See docs/groups.md.
+  closure: false
 
 hydra:
   job:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from symsweep.errors import DataError
+from symsweep.groups import frame_tag
 from symsweep.labelled import Labelled
 from symsweep.progress import progress_bar
 from symsweep.spec import CellSpec
@@ -24,6 +25,7 @@ from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.systems import MATCHED
 from symsweep.tracking import (
     DATA_HASH,
+    FRAME,
     LABELLED_HASH,
     PARENT_TAG,
     VERDICT,
@@ -150,7 +152,8 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
     name = variant_name(spec, variant)
     transform_name = spec.transform + variant
     tags = cell_tags(spec.env_name, spec.policy_name, transform_name, spec.seed, key, spec.pool_key)
-    tags.update({DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]})
+    tags.update({DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1],
+                 FRAME: frame_tag(spec.labels.schema.frame)})
     shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed)
     with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,

@@ -55,6 +55,7 @@ ENV, POLICY, TRANSFORM, SEED = "symsweep.env", "symsweep.policy", "symsweep.tran
 #: The trajectory test's own verdict, and the initial-state control's (and its most telling field).
 TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init_verdict", "symsweep.init_field"
 PLANTED_FEATURE = "symsweep.planted_feature"  # the feature the planted-violation control used
+FRAME = "symsweep.frame"  # the frame the cell's transforms act in (symsweep.groups places them by it)
 #: The content hashes of a cell's rollout and labelled files (also the digests of its inputs).
 DATA_HASH, LABELLED_HASH = "symsweep.data_hash", "symsweep.labelled_hash"
 #: The command that ran a sweep (on its parent run).

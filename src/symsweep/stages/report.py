@@ -28,6 +28,7 @@ from symsweep.errors import SymsweepError
 from symsweep.plots import heatmap
 from symsweep.results import Row
 from symsweep.spec import VerdictSpec
+from symsweep.stages.group_summary import frames_of, write_groups
 from symsweep.stages.scans import write_scans
 from symsweep.store import atomic_path
 from symsweep.tracking import (
@@ -281,7 +282,9 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
             heatmap(panels, tmp)
     margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
     scan_files, scan_lines = write_scans(rows, out, margin)
-    summarise(tracker, parent, children, rows, [out / n for n in ("table.md", "table.csv", "table.png")] + scan_files)
+    group_files, group_lines = write_groups(rows, frames_of(children), out)
+    summarise(tracker, parent, children, rows,
+              [out / n for n in ("table.md", "table.csv", "table.png")] + scan_files + group_files)
     console = console or Console()
     for tab in to_rich(rows):
         console.print(tab)
@@ -290,7 +293,7 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     console.print(f"multiple testing: Holm over the {family} cells of this sweep (parent run {parent_id}), "
                   "for both the asymmetry and the equivalence p-values (table.csv: p_adjusted, p_equivalence_adjusted)")
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
-    for line in scan_lines:
+    for line in scan_lines + group_lines:
         console.print(line)
     console.print(f"browse: mlflow ui --backend-store-uri {tracker.uri}, then "
                   f"http://127.0.0.1:5000/{ui_path(parent.info.experiment_id)}")

@@ -1,0 +1,326 @@
+"""From a sweep's verdicts to the symmetry group they imply, and what that group predicts.
+
+A sweep tests elements one at a time; a user wants the group. Every tested transform is
+first placed as a group element acting on the plane about the frame's rotation axis (the
+plane itself in 2d):
+
+* a **rotation** by a fixed angle (``c4``, ``rot90_z``) or a **mirror** across a fixed line
+  (``reflect_x``, ``mirror45_z``); compositions of these are again one of the two;
+* **all rotations** (``rotate``: a uniformly random angle per trajectory, symmetric only if
+  almost every angle is) or **all mirrors** (``rotate+reflect_x``);
+* a **translation** along one axis (random, ``translate_x``, or fixed, ``shift0.5_x``);
+* anything else (a rotation about another axis, a flip of the rotation axis, a rotation
+  composed with a translation) is kept as an **other** element and listed, not placed.
+
+The symmetric elements then *generate* a closed subgroup of O(2): C_N, D_N (with its mirror
+lines), SO(2) or O(2). That is the smallest group the verdicts prove; the broken elements
+say what it is not. A group predicts more than it was told: every element of a finite group
+must be symmetric too. :func:`summarise_group` lists the predicted elements no cell tested
+(the sweep can run them: ``report.closure=true``) and flags every **contradiction**, a
+predicted element that a cell found asymmetric, naming the cells involved. A contradiction
+means low power or a bug, never something to absorb.
+
+Angles are exact rationals of a turn (limited to 1/``MAX_ORDER``), so ``rot5`` and ``rot90``
+generate C72 exactly and floating-point drift never invents an extra element.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from symsweep.errors import TransformError
+from symsweep.schema import Frame, Schema
+from symsweep.transforms import _PLANE, parse_transform
+from symsweep.verdict import ASYMMETRIC, SYMMETRIC
+
+#: The finest rotation a group can hold: 1/720 of a turn (half a degree).
+MAX_ORDER = 720
+INF = math.inf
+
+ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS, TRANSLATION, OTHER = (
+    "rotation", "mirror", "all rotations", "all mirrors", "translation", "other")
+
+
+@dataclass(frozen=True)
+class Element:
+    """One tested transform as a group element, with its cell's verdict.
+
+    ``turn`` is a rotation's angle, or a mirror line's angle (from the first in-plane axis),
+    as an exact fraction of a full turn in [0, 1); a mirror line's lies in [0, 1/2).
+    """
+
+    name: str
+    kind: str
+    verdict: str
+    accuracy: float
+    turn: Fraction | None = None
+    axis: str | None = None  # a translation's axis
+    offset: float | None = None  # a fixed translation's offset
+
+
+@dataclass(frozen=True)
+class Group:
+    """A closed subgroup of O(2) about the frame's rotation axis.
+
+    ``n`` is the order of its rotations (``INF``: all of SO(2)); ``mirror`` the turn of one of
+    its mirror lines (the others follow by its rotations), or None if it has no mirrors.
+    """
+
+    n: float
+    mirror: Fraction | None
+
+    @property
+    def order(self) -> float:
+        return self.n * (2 if self.mirror is not None else 1)
+
+    @property
+    def name(self) -> str:
+        if self.n == INF:
+            return "O(2)" if self.mirror is not None else "SO(2)"
+        if self.mirror is None:
+            return "trivial" if self.n == 1 else f"C{int(self.n)}"
+        return f"D{int(self.n)}"
+
+    def contains(self, e: Element) -> bool:
+        """Whether ``e`` (a rotation, mirror, or all of either) lies in this group."""
+        if e.kind == ALL_ROTATIONS:
+            return self.n == INF
+        if e.kind == ALL_MIRRORS:
+            return self.n == INF and self.mirror is not None
+        if e.kind == ROTATION:
+            return self.n == INF or (e.turn * int(self.n)).denominator == 1
+        if e.kind == MIRROR:
+            if self.mirror is None:
+                return False
+            # Mirror lines of D_N lie at mirror + k/(2N) of a turn.
+            return self.n == INF or ((e.turn - self.mirror) * 2 * int(self.n)).denominator == 1
+        return False
+
+    def elements(self) -> list[tuple[str, Fraction]]:
+        """Every element of a finite group as (kind, turn): rotations first, then mirror lines."""
+        if self.n == INF:
+            raise ValueError(f"{self.name} is infinite")
+        n = int(self.n)
+        out = [(ROTATION, Fraction(k, n)) for k in range(n)]
+        if self.mirror is not None:
+            out += [(MIRROR, (self.mirror + Fraction(k, 2 * n)) % Fraction(1, 2)) for k in range(n)]
+        return out
+
+
+def frame_tag(frame: Frame) -> str:
+    """The parts of a frame that place its transforms as group elements, as a run tag."""
+    return json.dumps({"dim": frame.dim, "axes": list(frame.axes), "normal": frame.normal,
+                       "rotation_axis": frame.rotation_axis})
+
+
+def frame_from_tag(tag: str) -> Frame:
+    d = json.loads(tag)
+    return Frame(dim=int(d["dim"]), axes=tuple(d["axes"]), normal=d.get("normal", "z"),
+                 rotation_axis=d.get("rotation_axis", "z"))
+
+
+def _turn(radians: float, period: Fraction) -> Fraction:
+    exact = Fraction(radians / (2 * np.pi)).limit_denominator(MAX_ORDER)
+    return exact % period
+
+
+def element(name: str, frame: Frame, verdict: str = "", accuracy: float = math.nan) -> Element:
+    """Place the transform ``name`` (a cell's transform, any ``@variant`` stripped) as an element."""
+    spec = name.partition("@")[0]
+    # Translations only need the axis; a placeholder bound and anchor let the parser accept them.
+    probe = Frame(dim=frame.dim, axes=frame.axes, bounds={a: (-1.0, 1.0) for a in frame.axes}, anchor="p",
+                  normal=frame.normal, rotation_axis=frame.rotation_axis)
+    try:
+        transform = parse_transform(spec, Schema(frame=probe, fields=()))
+    except TransformError:
+        return Element(name, OTHER, verdict, accuracy)
+    moves = [t for t in transform.tokens if t.op == "translate"]
+    if moves:
+        if len(moves) == 1 and all(t.op in ("identity", "translate") for t in transform.tokens):
+            return Element(name, TRANSLATION, verdict, accuracy, axis=frame.axes[moves[0].axis], offset=moves[0].offset)
+        return Element(name, OTHER, verdict, accuracy)
+    R, _ = transform.sample(8, np.random.default_rng(0), np.zeros((8, frame.dim)))
+    if frame.dim == 1:
+        return Element(name, MIRROR if R[0, 0, 0] < 0 else ROTATION, verdict, accuracy, turn=Fraction(1, 4) if R[0, 0, 0] < 0 else Fraction(0))
+    if frame.dim == 2:
+        i, j = 0, 1
+        block = R
+    else:
+        k = frame.axes.index(frame.rotation_axis)
+        if not np.allclose(R[:, k, k], 1.0, atol=1e-9) or not np.allclose(np.delete(R[:, :, k], k, axis=1), 0.0, atol=1e-9):
+            return Element(name, OTHER, verdict, accuracy)  # moves or flips the rotation axis
+        i, j = _PLANE[k]
+        block = R[:, [i, j]][:, :, [i, j]]
+    det = np.linalg.det(block)
+    if transform.is_random:
+        return Element(name, ALL_ROTATIONS if det[0] > 0 else ALL_MIRRORS, verdict, accuracy)
+    c, s = block[0, 0, 0], block[0, 1, 0]
+    if det[0] > 0:
+        return Element(name, ROTATION, verdict, accuracy, turn=_turn(math.atan2(s, c), Fraction(1)))
+    # A mirror across the line at phi is [[cos 2phi, sin 2phi], [sin 2phi, -cos 2phi]].
+    return Element(name, MIRROR, verdict, accuracy, turn=_turn(math.atan2(s, c) / 2.0, Fraction(1, 2)))
+
+
+def generate(elements: list[Element]) -> Group:
+    """The closed subgroup of O(2) that ``elements`` generate."""
+    if any(e.kind == ALL_MIRRORS for e in elements):
+        return Group(INF, Fraction(0))  # all mirrors, and their products: all rotations
+    infinite = any(e.kind == ALL_ROTATIONS for e in elements)
+    mirrors = [e.turn for e in elements if e.kind == MIRROR]
+    # Rotations: the given ones, and the product of two mirrors (a turn of twice their angle).
+    turns = [e.turn for e in elements if e.kind == ROTATION] + [2 * (m - mirrors[0]) for m in mirrors[1:]]
+    n = 1
+    for t in turns:
+        n = math.lcm(n, (t % 1).denominator)
+    if infinite or n > MAX_ORDER:
+        return Group(INF, mirrors[0] if mirrors else None)
+    mirror = None
+    if mirrors:
+        step = Fraction(1, 2 * n)
+        mirror = mirrors[0] % step  # the first of the group's mirror lines
+    return Group(n, mirror)
+
+
+def _priority(e: Element) -> tuple:
+    """Which symmetric elements to name as generators first: whole families, then the
+    highest-order rotation, then mirrors, each family in the order the sweep lists them."""
+    rank = {ALL_MIRRORS: 0, ALL_ROTATIONS: 1, ROTATION: 2, MIRROR: 3}[e.kind]
+    order = -(e.turn.denominator if e.turn is not None else 0) if e.kind == ROTATION else 0
+    return rank, order
+
+
+def generators(elements: list[Element]) -> list[Element]:
+    """A small generating set, picked from the tested elements: each one added enlarges the group."""
+    chosen: list[Element] = []
+    current = generate([])
+    for e in sorted(elements, key=_priority):
+        candidate = generate([*chosen, e])
+        if candidate != current:
+            chosen.append(e)
+            current = candidate
+    return chosen
+
+
+@dataclass
+class GroupSummary:
+    """What one (env, policy, test mode)'s verdicts say about its symmetry group."""
+
+    env: str
+    policy: str
+    mode: str
+    frame: Frame
+    group: Group
+    generators: list[Element]
+    symmetric: list[Element]
+    broken: list[Element]
+    undecided: list[Element]
+    translations: list[Element] = field(default_factory=list)
+    other_symmetric: list[Element] = field(default_factory=list)
+    predicted: list[str] = field(default_factory=list)  # elements the group holds that no cell tested
+    contradictions: list[str] = field(default_factory=list)
+
+    @property
+    def description(self) -> str:
+        g = self.group
+        about = f" about {self.frame.rotation_axis}" if self.frame.dim == 3 else ""
+        if g.n == INF:
+            text = f"{g.name}{about}"
+        elif g.name == "trivial":
+            text = "trivial"
+        else:
+            text = f"{g.name}{about}, order {int(g.order)}"
+        if self.generators:
+            text += ", generated by " + " and ".join(e.name for e in self.generators)
+        return text
+
+
+def element_name(kind: str, turn: Fraction, frame: Frame) -> str:
+    """The transform spec of a group element, as a closure cell runs it."""
+    if frame.dim == 1:
+        return "reflect_" + frame.axes[0] if kind == MIRROR else "identity"
+    degrees = float(turn * 360)
+    text = f"{degrees:.4f}".rstrip("0").rstrip(".")
+    axis = frame.normal if frame.dim == 2 else frame.rotation_axis
+    return f"{'rot' if kind == ROTATION else 'mirror'}{text}_{axis}"
+
+
+def summarise_group(env: str, policy: str, mode: str, frame: Frame,
+                    cells: list[tuple[str, str, float]]) -> GroupSummary:
+    """The group that the symmetric cells of one (env, policy, mode) generate, with its checks.
+
+    ``cells`` holds each tested transform's (name, verdict, accuracy)."""
+    placed = [element(name, frame, verdict, acc) for name, verdict, acc in cells]
+    planar = [e for e in placed if e.kind in (ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS)]
+    symmetric = [e for e in planar if e.verdict == SYMMETRIC]
+    group = generate(symmetric)
+    gens = generators(symmetric)
+    broken = [e for e in placed if e.verdict == ASYMMETRIC]
+    undecided = [e for e in placed if e.verdict not in (SYMMETRIC, ASYMMETRIC)]
+    summary = GroupSummary(env, policy, mode, frame, group, gens, symmetric, broken, undecided,
+                           translations=[e for e in placed if e.kind == TRANSLATION and e.verdict == SYMMETRIC],
+                           other_symmetric=[e for e in placed if e.kind == OTHER and e.verdict == SYMMETRIC])
+    by = " and ".join(e.name for e in gens) or "the identity"
+    for e in planar:
+        if e.verdict == ASYMMETRIC and group.contains(e):
+            summary.contradictions.append(
+                f"{env}/{policy}{mode}: {e.name} reads asymmetric ({100 * e.accuracy:.1f}%), "
+                f"but {by} (symmetric) generate it")
+    _translation_contradictions(summary, placed)
+    if group.n != INF:
+        tested = [(e.kind, e.turn) for e in planar if e.kind in (ROTATION, MIRROR)]
+        summary.predicted = [element_name(kind, turn, frame) for kind, turn in group.elements()
+                             if (kind, turn) not in tested and not (kind == ROTATION and turn == 0)]
+    return summary
+
+
+def _translation_contradictions(summary: GroupSummary, placed: list[Element]) -> None:
+    """Symmetric under every offset along an axis, yet broken at one of them."""
+    for e in placed:
+        if e.kind != TRANSLATION or e.offset is None or e.verdict != ASYMMETRIC:
+            continue
+        for whole in summary.translations:
+            if whole.axis == e.axis and whole.offset is None:
+                summary.contradictions.append(
+                    f"{summary.env}/{summary.policy}{summary.mode}: {e.name} reads asymmetric "
+                    f"({100 * e.accuracy:.1f}%), but {whole.name} (every offset along {e.axis}) reads symmetric")
+
+
+def _radians(turn: Fraction) -> str:
+    """A mirror line's angle as escnn's ``axis`` argument: an expression in np.pi."""
+    half = Fraction(turn * 2)  # of pi
+    if half == 0:
+        return "0.0"
+    num, den = half.numerator, half.denominator
+    return ("np.pi" if num == 1 else f"{num}*np.pi") + (f"/{den}" if den != 1 else "")
+
+
+def escnn_gspace(group: Group, frame: Frame) -> str:
+    """The escnn ``gspaces`` constructor whose group is ``group`` acting on the frame.
+
+    escnn's mirror argument ``axis`` is the mirror line's angle in radians (default pi/2: the
+    mirror that negates x, our ``reflect_x``); within a D_N every line k*pi/N from it is
+    equivalent, so the default is used whenever the group has that line. In 3d escnn turns
+    about z; a frame that turns about another axis needs escnn's ``adjoint`` argument, which
+    this names rather than guesses. A 1d frame has no escnn gspace."""
+    if frame.dim == 1:
+        return ""
+    three = frame.dim == 3
+    if three and frame.rotation_axis != "z":
+        return f"(escnn turns about z; this frame turns about {frame.rotation_axis}: pass an adjoint)"
+    n = -1 if group.n == INF else int(group.n)
+    if group.mirror is None:
+        if n == 1:
+            return "trivialOnR3()" if three else "trivialOnR2()"
+        return f"rot2dOnR3(n={n})" if three else f"rot2dOnR2(N={n})"
+    lines = [Fraction(1, 4)] if n == -1 else [(group.mirror + Fraction(k, 2 * n)) % Fraction(1, 2) for k in range(n)]
+    line = Fraction(1, 4) if Fraction(1, 4) in lines or n == -1 else min(lines)
+    axis = "" if line == Fraction(1, 4) else f"axis={_radians(line)}"
+    if n == 1:
+        return f"mirOnR3({axis})" if three else f"flip2dOnR2({axis})"
+    args = ", ".join(a for a in (f"n={n}" if three else f"N={n}", axis) if a)
+    return f"conicalOnR3({args})" if three else f"flipRot2dOnR2({args})"

@@ -1,0 +1,111 @@
+"""The report's group summary: ``groups.md`` and ``groups.csv`` under ``outputs/<experiment>/``.
+
+For each (env, policy, test mode) of a sweep, the group its symmetric cells generate
+(:mod:`symsweep.groups`), the elements found broken with their accuracies, the escnn gspace
+that builds the group in, the elements the group predicts that no cell tested, and every
+contradiction, a predicted element that a cell found asymmetric. Contradictions are also
+logged as warnings: they mean low power or a bug, and must be seen.
+
+The test mode is ``plain`` for the cells as run and ``matched`` for the re-runs on matched
+starts (``<transform>@matched``), so a confounded plain cell and its matched verdict never mix.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import defaultdict
+from pathlib import Path
+
+from symsweep import tables
+from symsweep.groups import GroupSummary, escnn_gspace, frame_from_tag, summarise_group
+from symsweep.results import Row
+from symsweep.schema import Frame
+from symsweep.tracking import ENV, FRAME
+from symsweep.verdict import FAILED
+
+log = logging.getLogger(__name__)
+
+HEADER = ("env", "policy", "mode", "group", "order", "generators", "escnn", "symmetric", "broken",
+          "undecided", "translations", "other_symmetric", "predicted_untested", "contradictions")
+
+
+def frames_of(children: list) -> dict[str, Frame]:
+    """Each env's frame, from the tag its cells recorded."""
+    frames: dict[str, Frame] = {}
+    for r in children:
+        tag = r.data.tags.get(FRAME)
+        if tag and r.data.tags.get(ENV) not in frames:
+            frames[r.data.tags[ENV]] = frame_from_tag(tag)
+    return frames
+
+
+def group_summaries(rows: list[Row], frames: dict[str, Frame]) -> list[GroupSummary]:
+    """One summary per (env, policy, mode) whose env recorded its frame."""
+    cells: dict[tuple[str, str, str], list[tuple[str, str, float]]] = defaultdict(list)
+    for r in rows:
+        if r.verdict == FAILED:
+            continue
+        base, _, variant = r.transform.partition("@")
+        cells[(r.env, r.policy, f"@{variant}" if variant else "")].append((base, r.verdict, r.accuracy))
+    out = []
+    for (env, policy, mode), tested in cells.items():
+        if env not in frames:
+            log.warning("groups: %s has no recorded frame (cells from an older symsweep); rerun them to place "
+                        "their transforms in a group", env)
+            continue
+        out.append(summarise_group(env, policy, mode, frames[env], tested))
+    return out
+
+
+def _listed(elements, with_accuracy: bool = False) -> str:
+    return "; ".join(f"{e.name} {100 * e.accuracy:.1f}" if with_accuracy else e.name for e in elements)
+
+
+def _mode(summary: GroupSummary) -> str:
+    return summary.mode.lstrip("@") or "plain"
+
+
+def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path) -> tuple[list[Path], list[str]]:
+    """Write groups.md and groups.csv; return the paths, and one console line per summary
+    (contradictions included, which are also logged as warnings)."""
+    summaries = group_summaries(rows, frames)
+    if not summaries:
+        return [], []
+    body, lines, md = [], [], ["# Symmetry groups", "",
+                                "The group each (env, policy, test mode)'s symmetric cells generate: the smallest "
+                                "group the verdicts prove. Broken elements say what it is not; predicted elements "
+                                "are those the group holds that no cell tested (run them with "
+                                "`report.closure=true`). See docs/groups.md.", ""]
+    for s in summaries:
+        escnn = escnn_gspace(s.group, s.frame)
+        order = "inf" if s.group.order == float("inf") else int(s.group.order)
+        body.append((s.env, s.policy, _mode(s), s.group.name, order, _listed(s.generators), escnn,
+                     _listed(s.symmetric), _listed(s.broken, True), _listed(s.undecided, True),
+                     _listed(s.translations), _listed(s.other_symmetric), "; ".join(s.predicted),
+                     " | ".join(s.contradictions)))
+        md += [f"## {s.env} / {s.policy} ({_mode(s)})", "",
+               f"**{s.description}**" + (f" · escnn: `gspaces.{escnn}`" if escnn else ""), ""]
+        md += [f"- {label}: {text}" for label, text in (
+            ("symmetric", _listed(s.symmetric)),
+            ("broken", _listed(s.broken, True)),
+            ("undecided (underpowered, inconclusive or confounded)", _listed(s.undecided, True)),
+            ("translations that are symmetries", _listed(s.translations)),
+            ("also symmetric, outside the group about the rotation axis", _listed(s.other_symmetric)),
+            ("predicted by the group, not tested", "; ".join(s.predicted)),
+        ) if text]
+        md += [f"- **contradiction**: {c}" for c in s.contradictions] or ["- contradictions: none"]
+        md.append("")
+        line = f"group {s.env}/{s.policy} ({_mode(s)}): {s.description}" + (f"; escnn {escnn}" if escnn else "")
+        if s.predicted:
+            line += f"; predicted, not tested: {', '.join(s.predicted)}"
+        lines.append(line)
+        for c in s.contradictions:
+            log.warning("group contradiction: %s", c)
+            lines.append(f"[bold red]contradiction[/]: {c}")
+    tables.write_files(out, {"groups.md": "\n".join(md), "groups.csv": tables.csv_text(HEADER, body)})
+    return [out / "groups.md", out / "groups.csv"], lines
+
+
+def closure_cells(rows: list[Row], frames: dict[str, Frame]) -> list[tuple[str, str, str]]:
+    """The (env, policy, transform) cells that the plain-mode groups predict and no cell ran."""
+    return [(s.env, s.policy, name) for s in group_summaries(rows, frames) if not s.mode for name in s.predicted]
