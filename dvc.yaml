@@ -90,3 +90,7 @@ stages:
           cache: false
       - outputs/${experiment}/table.png:
           cache: false
+      - outputs/${experiment}/groups.md:
+          cache: false
+      - outputs/${experiment}/groups.csv:
+          cache: false

@@ -235,3 +235,29 @@ def test_closure_runs_the_predicted_elements_as_cells_of_the_same_sweep(workdir)
         (group,) = list(csv.DictReader(fh))
     assert group["group"] == "D4" and group["contradictions"] == "" and group["predicted_untested"] == ""
     assert not any(row["verdict"] == "asymmetric" for row in table.values())
+
+
+@pytest.mark.parametrize(("experiment", "extra"), [("scan_billiard", []), ("scan_pusher", []), ("scan_uav", ["rotate_z"])])
+def test_the_scan_experiments_sweep_every_5_degrees_and_the_four_mirror_lines(experiment, extra):
+    from symsweep.sweep import expand
+    from symsweep.systems import validate
+
+    cfgs = expand([f"+experiment={experiment}"])
+    specs = [c.transform.spec for c in cfgs]
+    assert specs == [f"rot{d}_z" for d in range(0, 181, 5)] + extra + [f"mirror{d}_z" for d in (0, 45, 90, 135)]
+    assert all(c.report.closure for c in cfgs)
+    for cfg in (cfgs[0], cfgs[-1]):
+        validate(cfg)  # every element fits the env's frame
+
+
+def test_every_sweep_runs_on_the_closure_sweeper():
+    """The sweeper is Hydra's basic one with a closure round: check it is the one configured."""
+    from hydra import compose, initialize_config_dir
+
+    from symsweep.sweep import config_dir
+
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        cfg = compose("config", overrides=["+experiment=quick"], return_hydra_config=True)
+    assert cfg.hydra.sweeper._target_ == "hydra_plugins.symsweep_closure_sweeper.closure_sweeper.ClosureSweeper"
+    assert cfg.hydra.sweeper.params.transform.startswith("identity,")
+    assert cfg.report.closure is False

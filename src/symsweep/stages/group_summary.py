@@ -69,8 +69,6 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path) -> tuple[
     """Write groups.md and groups.csv; return the paths, and one console line per summary
     (contradictions included, which are also logged as warnings)."""
     summaries = group_summaries(rows, frames)
-    if not summaries:
-        return [], []
     body, lines, md = [], [], ["# Symmetry groups", "",
                                 "The group each (env, policy, test mode)'s symmetric cells generate: the smallest "
                                 "group the verdicts prove. Broken elements say what it is not; predicted elements "
@@ -102,6 +100,8 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path) -> tuple[
         for c in s.contradictions:
             log.warning("group contradiction: %s", c)
             lines.append(f"[bold red]contradiction[/]: {c}")
+    if not summaries:  # still written, so the files a pipeline declares always exist
+        md.append("No finished cell recorded its frame, so no transform could be placed in a group.")
     tables.write_files(out, {"groups.md": "\n".join(md), "groups.csv": tables.csv_text(HEADER, body)})
     return [out / "groups.md", out / "groups.csv"], lines
 
