@@ -130,14 +130,51 @@ def test_exact_angles_never_invent_elements():
 def test_a_planted_contradiction_is_flagged_with_the_cells_involved():
     cells = [("identity", S, .5), ("c4", S, .5), ("rot180_z", A, .71), ("reflect_x", U, .5)]
     s = summarise_group("billiard", "random", "", PLANE, cells)
-    assert s.contradictions == ["billiard/random: rot180_z reads asymmetric (71.0%), but c4 (symmetric) generate it"]
+    # rot180 is c4 twice: each within 0.05 of chance allows at most 0.5 + 2 x 0.05
+    assert s.contradictions == ["billiard/random: rot180_z reads asymmetric (71.0%), but c4 (symmetric) generate it, "
+                                "and their margins keep it below 60%"]
+    assert s.strains == []
     assert [e.name for e in s.undecided] == ["reflect_x"]  # underpowered proves nothing either way
-    # all rotations symmetric, one fixed rotation broken: a contradiction too
+    # all rotations symmetric, one fixed rotation broken beyond twice the margin
     s = summarise_group("b", "r", "", PLANE, [("rotate", S, .5), ("c3", A, .8)])
     assert len(s.contradictions) == 1 and "c3" in s.contradictions[0]
     # every offset symmetric, one fixed offset broken
     s = summarise_group("b", "r", "", PLANE, [("translate_x", S, .5), ("shift0.25_x", A, .8)])
     assert len(s.contradictions) == 1 and "shift0.25_x" in s.contradictions[0]
+
+
+def test_a_small_violation_within_the_composed_margins_is_a_strain_not_a_contradiction():
+    """A random-angle cell compares the data with its average over rotations, U: TV(P, gP) <=
+    2 TV(P, U), so "rotate symmetric" allows each fixed rotation up to 0.5 + 2 x margin. A
+    trained pusher policy read rotate symmetric and C3 at 55.8%: consistent, but approximate."""
+    s = summarise_group("pusher", "rl1", "", PLANE, [("rotate", S, .51), ("c3", A, .558), ("c8", A, .563)])
+    assert s.contradictions == []
+    assert [c.split(":")[1].split()[0] for c in s.strains] == ["c3", "c8"] and "within the 60%" in s.strains[0]
+    assert summarise_group("pusher", "rl1", "", PLANE, [("rotate", S, .51), ("c3", A, .61)]).contradictions
+    # the bound grows with the word length, counted by a breadth-first search over the group
+    gens = [element("c8", PLANE), element("reflect_y", PLANE)]
+    g = generate(gens)
+    from symsweep.groups import word_lengths
+
+    words = word_lengths(g, gens)
+    assert len(words) == 16 and max(words.values()) == 5  # D8 in c8 and a mirror: r^4 is the farthest rotation
+    assert words[(ROTATION, Fraction(1, 8))] == 1 and words[(ROTATION, Fraction(1, 2))] == 4
+    assert words[(MIRROR, Fraction(1, 16))] == 2  # c8 after reflect_y: the line at 22.5 degrees
+
+
+def test_composition_is_the_product_of_the_matrices():
+    from symsweep.groups import compose
+
+    def matrix(kind, turn):
+        a = 2 * np.pi * float(turn)
+        if kind == ROTATION:
+            return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        return np.array([[np.cos(2 * a), np.sin(2 * a)], [np.sin(2 * a), -np.cos(2 * a)]])
+
+    elements = [(ROTATION, Fraction(k, 12)) for k in range(12)] + [(MIRROR, Fraction(k, 24)) for k in range(12)]
+    for a in elements:
+        for b in elements:
+            np.testing.assert_allclose(matrix(*compose(a, b)), matrix(*a) @ matrix(*b), atol=1e-12)
 
 
 def test_a_1d_frame_has_the_mirror_or_nothing():

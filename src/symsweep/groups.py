@@ -17,8 +17,18 @@ lines), SO(2) or O(2). That is the smallest group the verdicts prove; the broken
 say what it is not. A group predicts more than it was told: every element of a finite group
 must be symmetric too. :func:`summarise_group` lists the predicted elements no cell tested
 (the sweep can run them: ``report.closure=true``) and flags every **contradiction**, a
-predicted element that a cell found asymmetric, naming the cells involved. A contradiction
-means low power or a bug, never something to absorb.
+predicted element that a cell found asymmetric, naming the cells involved.
+
+"Symmetric" is a claim up to a margin: the discriminators' accuracy is below 0.5 + margin,
+so the total-variation distance between the data and its image is below 2 x margin. Such
+bounds add along a word: if a and b each move the data by TV <= d, then ab moves it by at most
+2d (the triangle inequality, and TV(aP, abP) = TV(P, bP)). A random-angle cell tests the data
+against its average over all rotations U, and TV(P, gP) <= TV(P, U) + TV(U, gP) = 2 TV(P, U),
+so it bounds each fixed rotation at twice its own margin. A predicted element is therefore only
+guaranteed to read below 0.5 + L x margin, with L its shortest word in the generators (2 for a
+random family). An asymmetric reading **above** that bound is a **contradiction**: low power or
+a bug, never something to absorb. One below it is a **strain**: the group holds only to
+within the margins, which the summary says too.
 
 Angles are exact rationals of a turn (limited to 1/``MAX_ORDER``), so ``rot5`` and ``rot90``
 generate C72 exactly and floating-point drift never invents an extra element.
@@ -48,7 +58,8 @@ ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS, TRANSLATION, OTHER = (
 
 @dataclass(frozen=True)
 class Element:
-    """One tested transform as a group element, with its cell's verdict.
+    """One tested transform as a group element, with its cell's verdict and accuracy (the
+    larger of the two discriminators', which is what bounds the violation from below).
 
     ``turn`` is a rotation's angle, or a mirror line's angle (from the first in-plane axis),
     as an exact fraction of a full turn in [0, 1); a mirror line's lies in [0, 1/2).
@@ -223,6 +234,7 @@ class GroupSummary:
     other_symmetric: list[Element] = field(default_factory=list)
     predicted: list[str] = field(default_factory=list)  # elements the group holds that no cell tested
     contradictions: list[str] = field(default_factory=list)
+    strains: list[str] = field(default_factory=list)  # asymmetric, but within the composed margins
 
     @property
     def description(self) -> str:
@@ -239,6 +251,51 @@ class GroupSummary:
         return text
 
 
+def compose(a: tuple[str, Fraction], b: tuple[str, Fraction]) -> tuple[str, Fraction]:
+    """The product a*b (b acts first) of two fixed elements given as (kind, turn).
+
+    With R_a the rotation by a and M_p the mirror across the line at p (turns):
+    R_a R_b = R_(a+b), R_a M_p = M_(p+a/2), M_p R_a = M_(p-a/2), M_p M_q = R_(2(p-q))."""
+    (ka, ta), (kb, tb) = a, b
+    if ka == ROTATION and kb == ROTATION:
+        return ROTATION, (ta + tb) % 1
+    if ka == ROTATION:
+        return MIRROR, (tb + ta / 2) % Fraction(1, 2)
+    if kb == ROTATION:
+        return MIRROR, (ta - tb / 2) % Fraction(1, 2)
+    return ROTATION, (2 * (ta - tb)) % 1
+
+
+def word_lengths(group: Group, gens: list[Element]) -> dict[tuple[str, Fraction], int]:
+    """Each element of a finite group: the fewest generators (or inverses) whose product it is."""
+    steps = [(e.kind, e.turn) for e in gens if e.kind in (ROTATION, MIRROR)]
+    steps += [(ROTATION, (-t) % 1) for k, t in steps if k == ROTATION]
+    lengths = {(ROTATION, Fraction(0)): 0}
+    frontier = [(ROTATION, Fraction(0))]
+    while frontier:
+        nxt = []
+        for g in frontier:
+            for s in steps:
+                h = compose(s, g)
+                if h not in lengths:
+                    lengths[h] = lengths[g] + 1
+                    nxt.append(h)
+        frontier = nxt
+    return lengths
+
+
+def guaranteed_bound(e: Element, group: Group, gens: list[Element], margin: float) -> float:
+    """The accuracy the symmetric generators guarantee ``e`` stays below (see the module doc)."""
+    if e.kind in (ROTATION, MIRROR) and group.n != INF:
+        words = word_lengths(group, gens)
+        length = words.get((e.kind, e.turn), 2)
+    elif e.kind in (ALL_ROTATIONS, ALL_MIRRORS):
+        length = 1 if any(g.kind == e.kind for g in gens) else 2
+    else:  # a fixed element of an infinite group: twice a random family's margin, plus a mirror
+        length = 2 if e.kind == ROTATION or any(g.kind == ALL_MIRRORS for g in gens) else 3
+    return min(1.0, 0.5 + length * margin)
+
+
 def element_name(kind: str, turn: Fraction, frame: Frame) -> str:
     """The transform spec of a group element, as a closure cell runs it."""
     if frame.dim == 1:
@@ -250,7 +307,7 @@ def element_name(kind: str, turn: Fraction, frame: Frame) -> str:
 
 
 def summarise_group(env: str, policy: str, mode: str, frame: Frame,
-                    cells: list[tuple[str, str, float]]) -> GroupSummary:
+                    cells: list[tuple[str, str, float]], margin: float = 0.05) -> GroupSummary:
     """The group that the symmetric cells of one (env, policy, mode) generate, with its checks.
 
     ``cells`` holds each tested transform's (name, verdict, accuracy)."""
@@ -267,10 +324,14 @@ def summarise_group(env: str, policy: str, mode: str, frame: Frame,
     by = " and ".join(e.name for e in gens) or "the identity"
     for e in planar:
         if e.verdict == ASYMMETRIC and group.contains(e):
-            summary.contradictions.append(
-                f"{env}/{policy}{mode}: {e.name} reads asymmetric ({100 * e.accuracy:.1f}%), "
-                f"but {by} (symmetric) generate it")
-    _translation_contradictions(summary, placed)
+            bound = guaranteed_bound(e, group, gens, margin)
+            said = f"{env}/{policy}{mode}: {e.name} reads asymmetric ({100 * e.accuracy:.1f}%), but {by} (symmetric) generate it"
+            if e.accuracy > bound:
+                summary.contradictions.append(f"{said}, and their margins keep it below {100 * bound:.0f}%")
+            else:
+                summary.strains.append(f"{said}: within the {100 * bound:.0f}% their margins allow, so the group "
+                                       "holds only approximately")
+    _translation_contradictions(summary, placed, margin)
     if group.n != INF:
         tested = [(e.kind, e.turn) for e in planar if e.kind in (ROTATION, MIRROR)]
         summary.predicted = [element_name(kind, turn, frame) for kind, turn in group.elements()
@@ -278,16 +339,19 @@ def summarise_group(env: str, policy: str, mode: str, frame: Frame,
     return summary
 
 
-def _translation_contradictions(summary: GroupSummary, placed: list[Element]) -> None:
-    """Symmetric under every offset along an axis, yet broken at one of them."""
+def _translation_contradictions(summary: GroupSummary, placed: list[Element], margin: float) -> None:
+    """Symmetric under every offset along an axis, yet broken at one of them (beyond the
+    twice-the-margin bound a random family gives each of its members: a strain within it)."""
     for e in placed:
         if e.kind != TRANSLATION or e.offset is None or e.verdict != ASYMMETRIC:
             continue
         for whole in summary.translations:
             if whole.axis == e.axis and whole.offset is None:
-                summary.contradictions.append(
-                    f"{summary.env}/{summary.policy}{summary.mode}: {e.name} reads asymmetric "
-                    f"({100 * e.accuracy:.1f}%), but {whole.name} (every offset along {e.axis}) reads symmetric")
+                bound = min(1.0, 0.5 + 2 * margin)
+                said = (f"{summary.env}/{summary.policy}{summary.mode}: {e.name} reads asymmetric "
+                        f"({100 * e.accuracy:.1f}%), but {whole.name} (every offset along {e.axis}) reads symmetric")
+                (summary.contradictions if e.accuracy > bound else summary.strains).append(
+                    f"{said} (its margin allows {100 * bound:.0f}%)")
 
 
 def _radians(turn: Fraction) -> str:

@@ -32,7 +32,8 @@ def closure_batch(config: DictConfig, finished: Sequence[JobReturn]) -> list[lis
     if not info:
         return []
     children = Tracker(info["tracking_uri"]).children(info["parent_run_id"])
-    predicted = closure_cells(collate_runs(children), frames_of(children))
+    margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
+    predicted = closure_cells(collate_runs(children), frames_of(children), margin)
     templates: dict[tuple[str, str], list[str]] = {}
     for job in finished:
         cell = (str(job.cfg.env.name), str(job.cfg.policy.name))

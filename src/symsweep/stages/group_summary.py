@@ -26,7 +26,7 @@ from symsweep.verdict import FAILED
 log = logging.getLogger(__name__)
 
 HEADER = ("env", "policy", "mode", "group", "order", "generators", "escnn", "symmetric", "broken",
-          "undecided", "translations", "other_symmetric", "predicted_untested", "contradictions")
+          "undecided", "translations", "other_symmetric", "predicted_untested", "contradictions", "strains")
 
 
 def frames_of(children: list) -> dict[str, Frame]:
@@ -39,21 +39,26 @@ def frames_of(children: list) -> dict[str, Frame]:
     return frames
 
 
-def group_summaries(rows: list[Row], frames: dict[str, Frame]) -> list[GroupSummary]:
+def _best(r: Row) -> float:
+    """The larger of the two discriminators' accuracies: the stronger lower bound on a violation."""
+    return max((a for a in (r.accuracy, r.trees_accuracy) if a == a), default=r.accuracy)
+
+
+def group_summaries(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[GroupSummary]:
     """One summary per (env, policy, mode) whose env recorded its frame."""
     cells: dict[tuple[str, str, str], list[tuple[str, str, float]]] = defaultdict(list)
     for r in rows:
         if r.verdict == FAILED:
             continue
         base, _, variant = r.transform.partition("@")
-        cells[(r.env, r.policy, f"@{variant}" if variant else "")].append((base, r.verdict, r.accuracy))
+        cells[(r.env, r.policy, f"@{variant}" if variant else "")].append((base, r.verdict, _best(r)))
     out = []
     for (env, policy, mode), tested in cells.items():
         if env not in frames:
             log.warning("groups: %s has no recorded frame (cells from an older symsweep); rerun them to place "
                         "their transforms in a group", env)
             continue
-        out.append(summarise_group(env, policy, mode, frames[env], tested))
+        out.append(summarise_group(env, policy, mode, frames[env], tested, margin))
     return out
 
 
@@ -65,10 +70,11 @@ def _mode(summary: GroupSummary) -> str:
     return summary.mode.lstrip("@") or "plain"
 
 
-def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path) -> tuple[list[Path], list[str]]:
+def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
+                 margin: float = 0.05) -> tuple[list[Path], list[str]]:
     """Write groups.md and groups.csv; return the paths, and one console line per summary
     (contradictions included, which are also logged as warnings)."""
-    summaries = group_summaries(rows, frames)
+    summaries = group_summaries(rows, frames, margin)
     body, lines, md = [], [], ["# Symmetry groups", "",
                                 "The group each (env, policy, test mode)'s symmetric cells generate: the smallest "
                                 "group the verdicts prove. Broken elements say what it is not; predicted elements "
@@ -80,18 +86,19 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path) -> tuple[
         body.append((s.env, s.policy, _mode(s), s.group.name, order, _listed(s.generators), escnn,
                      _listed(s.symmetric), _listed(s.broken, True), _listed(s.undecided, True),
                      _listed(s.translations), _listed(s.other_symmetric), "; ".join(s.predicted),
-                     " | ".join(s.contradictions)))
+                     " | ".join(s.contradictions), " | ".join(s.strains)))
         md += [f"## {s.env} / {s.policy} ({_mode(s)})", "",
                f"**{s.description}**" + (f" · escnn: `gspaces.{escnn}`" if escnn else ""), ""]
         md += [f"- {label}: {text}" for label, text in (
             ("symmetric", _listed(s.symmetric)),
-            ("broken", _listed(s.broken, True)),
+            ("broken (the better discriminator's accuracy, %)", _listed(s.broken, True)),
             ("undecided (underpowered, inconclusive or confounded)", _listed(s.undecided, True)),
             ("translations that are symmetries", _listed(s.translations)),
             ("also symmetric, outside the group about the rotation axis", _listed(s.other_symmetric)),
             ("predicted by the group, not tested", "; ".join(s.predicted)),
         ) if text]
         md += [f"- **contradiction**: {c}" for c in s.contradictions] or ["- contradictions: none"]
+        md += [f"- strain: {c}" for c in s.strains]
         md.append("")
         line = f"group {s.env}/{s.policy} ({_mode(s)}): {s.description}" + (f"; escnn {escnn}" if escnn else "")
         if s.predicted:
@@ -100,12 +107,13 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path) -> tuple[
         for c in s.contradictions:
             log.warning("group contradiction: %s", c)
             lines.append(f"[bold red]contradiction[/]: {c}")
+        lines += [f"strain: {c}" for c in s.strains]
     if not summaries:  # still written, so the files a pipeline declares always exist
         md.append("No finished cell recorded its frame, so no transform could be placed in a group.")
     tables.write_files(out, {"groups.md": "\n".join(md), "groups.csv": tables.csv_text(HEADER, body)})
     return [out / "groups.md", out / "groups.csv"], lines
 
 
-def closure_cells(rows: list[Row], frames: dict[str, Frame]) -> list[tuple[str, str, str]]:
+def closure_cells(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[tuple[str, str, str]]:
     """The (env, policy, transform) cells that the plain-mode groups predict and no cell ran."""
-    return [(s.env, s.policy, name) for s in group_summaries(rows, frames) if not s.mode for name in s.predicted]
+    return [(s.env, s.policy, name) for s in group_summaries(rows, frames, margin) if not s.mode for name in s.predicted]

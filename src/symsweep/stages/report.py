@@ -282,7 +282,7 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
             heatmap(panels, tmp)
     margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
     scan_files, scan_lines = write_scans(rows, out, margin)
-    group_files, group_lines = write_groups(rows, frames_of(children), out)
+    group_files, group_lines = write_groups(rows, frames_of(children), out, margin)
     summarise(tracker, parent, children, rows,
               [out / n for n in ("table.md", "table.csv", "table.png")] + scan_files + group_files)
     console = console or Console()
