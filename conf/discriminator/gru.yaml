@@ -16,3 +16,5 @@ eval_every: 50            # steps between validation evaluations (points of the 
 patience: 300             # steps after the floor without a new best validation loss, then stop
 weight_decay: 0.0         # 1e-2 froze the pusher GRU at chance (loss 0.693 throughout)
 num_threads: 1            # torch threads per job; jobs x threads should not exceed the cores
+learned_tol: 0.001        # nats below chance some train loss must reach, or the cell never reads
+                          # symmetric (History.learned: ten times the noise of a recorded loss)

@@ -46,10 +46,7 @@ class DiscriminatorConfig:
     patience: int = 300  # in gradient steps, not evaluations
     weight_decay: float = 0.0
     num_threads: int = 1
-
-
-#: How far (in nats) some train loss must fall below the untrained baseline for ``learned``.
-LEARNED_TOL = 0.01
+    learned_tol: float = 0.001  # nats below the baseline a train loss must reach (History.learned)
 
 
 @dataclass
@@ -68,23 +65,33 @@ class History:
     best_step: int = -1  # 0: no step beat the untrained model on validation loss
     initial_train_loss: float = math.nan
     chance_loss: float = math.nan
+    learned_tol: float = 0.001
 
     @property
     def learned(self) -> bool:
         """Did training fit the train split at all?
 
-        True when some recorded train loss lies more than :data:`LEARNED_TOL` nats below the
+        True when some recorded train loss lies more than ``learned_tol`` nats below the
         lower of ``initial_train_loss`` and ``chance_loss``: beating the untrained model only
         by shrinking its initial logits toward a constant guess does not count. A run with no
         recorded loss (no steps) has not learned. A symmetric verdict from a discriminator
         that has not learned says nothing: it could not even fit its own training data.
+
+        The tolerance is a noise bound, not a size of fit. A recorded train loss averages
+        ``eval_every`` batches (6,400 trajectories at the defaults). For a model that fits
+        nothing, with logits z of spread s, the per-trajectory loss is about
+        ln 2 - yz/2 + z^2/8, so its average can dip below chance by at most about
+        s/(2 sqrt(6400)) - s^2/8, under 1e-4 nats for any s. The default, 1e-3, is ten
+        times that. On truly symmetric data a trained GRU fits only noise, by as little as
+        0.005 nats (CartPole, 4 features, short episodes); an earlier bar of 0.01 called
+        those cells "underpowered" although their planted controls were found.
         """
         if not self.train_loss:
             return False
         base = min(self.initial_train_loss, self.chance_loss)
         if not math.isfinite(base):
             base = self.initial_train_loss if math.isfinite(self.initial_train_loss) else self.chance_loss
-        return bool(min(self.train_loss) < base - LEARNED_TOL)
+        return bool(min(self.train_loss) < base - self.learned_tol)
 
 
 class GRUDiscriminator(nn.Module):
@@ -181,7 +188,7 @@ def train(
     # The fused kernel updates all parameters in one call instead of a Python loop over them.
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     loss_fn = nn.BCEWithLogitsLoss()
-    hist = History(chance_loss=_label_entropy(train_split.y))
+    hist = History(chance_loss=_label_entropy(train_split.y), learned_tol=float(cfg.learned_tol))
     hist.initial_train_loss, _ = _loss_acc(model, train_split)
     best_val, _ = _loss_acc(model, val_split)
     best_state, hist.best_step = copy.deepcopy(model.state_dict()), 0
