@@ -325,7 +325,7 @@ def summarise_group(env: str, policy: str, mode: str, frame: Frame,
     for e in planar:
         if e.verdict == ASYMMETRIC and group.contains(e):
             bound = guaranteed_bound(e, group, gens, margin)
-            said = f"{env}/{policy}{mode}: {e.name} reads asymmetric ({100 * e.accuracy:.1f}%), but {by} (symmetric) generate it"
+            said = f"{env}/{policy}: {e.name} reads asymmetric ({100 * e.accuracy:.1f}%), but {by} (symmetric) generate it"
             if e.accuracy > bound:
                 summary.contradictions.append(f"{said}, and their margins keep it below {100 * bound:.0f}%")
             else:
@@ -348,7 +348,7 @@ def _translation_contradictions(summary: GroupSummary, placed: list[Element], ma
         for whole in summary.translations:
             if whole.axis == e.axis and whole.offset is None:
                 bound = min(1.0, 0.5 + 2 * margin)
-                said = (f"{summary.env}/{summary.policy}{summary.mode}: {e.name} reads asymmetric "
+                said = (f"{summary.env}/{summary.policy}: {e.name} reads asymmetric "
                         f"({100 * e.accuracy:.1f}%), but {whole.name} (every offset along {e.axis}) reads symmetric")
                 (summary.contradictions if e.accuracy > bound else summary.strains).append(
                     f"{said} (its margin allows {100 * bound:.0f}%)")

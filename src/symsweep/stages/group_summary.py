@@ -6,8 +6,10 @@ that builds the group in, the elements the group predicts that no cell tested, a
 contradiction, a predicted element that a cell found asymmetric. Contradictions are also
 logged as warnings: they mean low power or a bug, and must be seen.
 
-The test mode is ``plain`` for the cells as run and ``matched`` for the re-runs on matched
-starts (``<transform>@matched``), so a confounded plain cell and its matched verdict never mix.
+Each transform counts once, with the best answer the sweep has for it: the cell as run, or,
+where that cell is confounded (its starts alone differ) and was re-run on matched starts,
+the matched re-run (``<transform>@matched``, shown under that name). The test mode is
+``observational``, the only one today: a future interventional mode gets summaries of its own.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from symsweep.groups import GroupSummary, escnn_gspace, frame_from_tag, summaris
 from symsweep.results import Row
 from symsweep.schema import Frame
 from symsweep.tracking import ENV, FRAME
-from symsweep.verdict import FAILED
+from symsweep.verdict import CONFOUNDED, FAILED
 
 log = logging.getLogger(__name__)
 
@@ -44,16 +46,28 @@ def _best(r: Row) -> float:
     return max((a for a in (r.accuracy, r.trees_accuracy) if a == a), default=r.accuracy)
 
 
-def group_summaries(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[GroupSummary]:
-    """One summary per (env, policy, mode) whose env recorded its frame."""
-    cells: dict[tuple[str, str, str], list[tuple[str, str, float]]] = defaultdict(list)
-    for r in rows:
+OBSERVATIONAL = "observational"
+
+
+def _answers(rows: list[Row]) -> dict[tuple[str, str], dict[str, Row]]:
+    """Per (env, policy), each base transform's row: the matched re-run replaces a confounded one."""
+    out: dict[tuple[str, str], dict[str, Row]] = defaultdict(dict)
+    for r in sorted(rows, key=lambda r: "@" in r.transform):  # plain rows first
         if r.verdict == FAILED:
             continue
-        base, _, variant = r.transform.partition("@")
-        cells[(r.env, r.policy, f"@{variant}" if variant else "")].append((base, r.verdict, _best(r)))
+        base = r.transform.partition("@")[0]
+        current = out[(r.env, r.policy)].get(base)
+        if current is None or (current.verdict == CONFOUNDED and "@" in r.transform):
+            out[(r.env, r.policy)][base] = r
+    return out
+
+
+def group_summaries(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[GroupSummary]:
+    """One summary per (env, policy) whose env recorded its frame."""
     out = []
-    for (env, policy, mode), tested in cells.items():
+    for (env, policy), answers in _answers(rows).items():
+        mode = OBSERVATIONAL
+        tested = [(r.transform, r.verdict, _best(r)) for r in answers.values()]
         if env not in frames:
             log.warning("groups: %s has no recorded frame (cells from an older symsweep); rerun them to place "
                         "their transforms in a group", env)
@@ -64,10 +78,6 @@ def group_summaries(rows: list[Row], frames: dict[str, Frame], margin: float = 0
 
 def _listed(elements, with_accuracy: bool = False) -> str:
     return "; ".join(f"{e.name} {100 * e.accuracy:.1f}" if with_accuracy else e.name for e in elements)
-
-
-def _mode(summary: GroupSummary) -> str:
-    return summary.mode.lstrip("@") or "plain"
 
 
 def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
@@ -83,11 +93,11 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
     for s in summaries:
         escnn = escnn_gspace(s.group, s.frame)
         order = "inf" if s.group.order == float("inf") else int(s.group.order)
-        body.append((s.env, s.policy, _mode(s), s.group.name, order, _listed(s.generators), escnn,
+        body.append((s.env, s.policy, s.mode, s.group.name, order, _listed(s.generators), escnn,
                      _listed(s.symmetric), _listed(s.broken, True), _listed(s.undecided, True),
                      _listed(s.translations), _listed(s.other_symmetric), "; ".join(s.predicted),
                      " | ".join(s.contradictions), " | ".join(s.strains)))
-        md += [f"## {s.env} / {s.policy} ({_mode(s)})", "",
+        md += [f"## {s.env} / {s.policy} ({s.mode})", "",
                f"**{s.description}**" + (f" · escnn: `gspaces.{escnn}`" if escnn else ""), ""]
         md += [f"- {label}: {text}" for label, text in (
             ("symmetric", _listed(s.symmetric)),
@@ -100,7 +110,7 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
         md += [f"- **contradiction**: {c}" for c in s.contradictions] or ["- contradictions: none"]
         md += [f"- strain: {c}" for c in s.strains]
         md.append("")
-        line = f"group {s.env}/{s.policy} ({_mode(s)}): {s.description}" + (f"; escnn {escnn}" if escnn else "")
+        line = f"group {s.env}/{s.policy} ({s.mode}): {s.description}" + (f"; escnn {escnn}" if escnn else "")
         if s.predicted:
             line += f"; predicted, not tested: {', '.join(s.predicted)}"
         lines.append(line)
@@ -115,5 +125,5 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
 
 
 def closure_cells(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[tuple[str, str, str]]:
-    """The (env, policy, transform) cells that the plain-mode groups predict and no cell ran."""
-    return [(s.env, s.policy, name) for s in group_summaries(rows, frames, margin) if not s.mode for name in s.predicted]
+    """The (env, policy, transform) cells that the groups predict and no cell ran."""
+    return [(s.env, s.policy, name) for s in group_summaries(rows, frames, margin) for name in s.predicted]
