@@ -42,3 +42,15 @@ def test_the_scan_files_hold_every_point_and_the_symmetric_set(tmp_path):
     assert "**billiard/random**: symmetric at 0, 90, 180 (of 4 scanned)" in md
     assert "**billiard/rl**: symmetric at 0 (of 2 scanned)" in md
     assert (tmp_path / "scan_rot_z.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_scan_shows_the_trees_beside_the_gru(tmp_path):
+    """A point the GRU puts inside the band can be asymmetric by the trees: both are shown."""
+    from dataclasses import replace
+
+    rows = [replace(r, trees_accuracy=t) for r, t in zip(ROWS[2:6], (0.51, 0.50, 0.78, 0.49), strict=True)]
+    write_scans(rows, tmp_path, margin=0.05)
+    with open(tmp_path / "scan_rot_z.csv") as fh:
+        assert [float(r["trees_accuracy"]) for r in csv.DictReader(fh)] == [0.50, 0.78, 0.51, 0.49]
+    assert "| billiard | random | 45 | 93.0 | [91.0, 95.0] | 78.0 | asymmetric |" in (tmp_path / "scan_rot_z.md").read_text()
+    assert (tmp_path / "scan_rot_z.png").stat().st_size > 0

@@ -57,15 +57,20 @@ def heatmap(tables: dict[str, tuple[list[str], list[str], np.ndarray, list[list[
 
 def scan_plot(curves: dict[str, list[tuple[float, float, float, float, str]]], margin: float, xlabel: str,
               title: str, path: Path) -> Path:
-    """Accuracy against a scanned parameter, one curve per env/policy: points with their
-    intervals, filled where the verdict is symmetric, and the band 0.5 +- margin shaded."""
+    """Accuracy against a scanned parameter, one curve per entry: points with their intervals
+    (none where low = high), filled where the verdict is symmetric, and the band 0.5 +- margin
+    shaded. An entry named ``... (trees)`` is drawn dashed, in the colour of the curve before it."""
     fig, ax = plt.subplots(figsize=(8, 3.2))
     ax.axhspan(0.5 - margin, 0.5 + margin, color="C2", alpha=0.15, lw=0, label=f"symmetric band (0.5 ± {margin:g})")
     ax.axhline(0.5, color="grey", ls="--", lw=0.8)
-    for k, (name, points) in enumerate(curves.items()):
+    k = -1
+    for name, points in curves.items():
         x, acc, lo, hi, verdict = (np.array(v) for v in zip(*points, strict=True))
+        second = name.endswith("(trees)")
+        k += 0 if second else 1
         color = f"C{k % 10}"
-        ax.errorbar(x, acc, yerr=[acc - lo, hi - acc], color=color, lw=1, capsize=2, label=name)
+        ax.errorbar(x, acc, yerr=[acc - lo, hi - acc], color=color, lw=1, capsize=0 if second else 2,
+                    ls="--" if second else "-", alpha=0.6 if second else 1.0, label=name)
         sym = verdict == "symmetric"
         ax.scatter(x[sym], acc[sym], color=color, zorder=3, s=18)
         ax.scatter(x[~sym], acc[~sym], facecolors="white", edgecolors=color, zorder=3, s=18)

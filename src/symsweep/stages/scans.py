@@ -4,8 +4,10 @@ A scan asks which angles or offsets a system is symmetric under, not whether one
 element is. So the report gathers each scanned family (``rot_z``: every ``rot<deg>_z`` cell) per
 environment and policy, and writes, under ``outputs/<experiment>/``:
 
-* ``scan_<family>.csv``: one row per point, with the test accuracy, its interval and verdict;
-* ``scan_<family>.png``: accuracy against the parameter with the intervals, and the band
+* ``scan_<family>.csv``: one row per point, with the GRU's test accuracy, its interval, the
+  verdict and the trees' accuracy;
+* ``scan_<family>.png``: the GRU's accuracy against the parameter with its intervals, the trees'
+  accuracy beside it, and the band
   0.5 +- margin shaded (a point is symmetric when its whole interval lies inside the band);
 * ``scan_<family>.md``: the same points, and the set the scan found symmetric.
 """
@@ -54,9 +56,9 @@ def write_scans(rows: list[Row], out: Path, margin: float) -> tuple[list[Path], 
     written: list[Path] = []
     found_lines: list[str] = []
     for family, points in scan_families(rows).items():
-        header = ("env", "policy", "value", "accuracy", "ci_low", "ci_high", "verdict", "n_test")
-        body = [(p.env, p.policy, p.value, p.row.accuracy, p.row.ci_low, p.row.ci_high, p.row.verdict, p.row.n_test)
-                for p in points]
+        header = ("env", "policy", "value", "accuracy", "ci_low", "ci_high", "verdict", "n_test", "trees_accuracy")
+        body = [(p.env, p.policy, p.value, p.row.accuracy, p.row.ci_low, p.row.ci_high, p.row.verdict, p.row.n_test,
+                 p.row.trees_accuracy) for p in points]
         lines = [f"# Scan {family}", ""]
         by_cell: dict[tuple[str, str], list[Point]] = defaultdict(list)
         for p in points:
@@ -66,14 +68,23 @@ def write_scans(rows: list[Row], out: Path, margin: float) -> tuple[list[Path], 
             said = f"symmetric at {', '.join(f'{v:g}' for v in found) or 'no scanned value'} (of {len(pts)} scanned)"
             lines.append(f"- **{env}/{policy}**: {said}")
             found_lines.append(f"scan {family}, {env}/{policy}: {said}")
-        lines += ["", tables.markdown(("env", "policy", "value", "accuracy (%)", "95% CI", "verdict"),
+        lines += ["", tables.markdown(("env", "policy", "value", "GRU accuracy (%)", "95% CI", "trees (%)", "verdict"),
                                       ([p.env, p.policy, f"{p.value:g}", f"{100 * p.row.accuracy:.1f}",
-                                        f"[{100 * p.row.ci_low:.1f}, {100 * p.row.ci_high:.1f}]", p.row.verdict]
+                                        f"[{100 * p.row.ci_low:.1f}, {100 * p.row.ci_high:.1f}]",
+                                        f"{100 * p.row.trees_accuracy:.1f}", p.row.verdict]
                                        for p in points)), ""]
         tables.write_files(out, {f"scan_{family}.csv": tables.csv_text(header, body),
                                  f"scan_{family}.md": "\n".join(lines)})
-        curves = {f"{env}/{policy}": [(p.value, p.row.accuracy, p.row.ci_low, p.row.ci_high, p.row.verdict)
-                                      for p in pts] for (env, policy), pts in by_cell.items()}
+        # The trees decide with the GRU, and see what it misses (the pusher's walls at 5 degrees),
+        # so a GRU-only curve would hide why a point inside the band is not symmetric. Each
+        # trees curve follows its GRU curve, whose colour it takes.
+        curves: dict[str, list[tuple[float, float, float, float, str]]] = {}
+        for (env, policy), pts in by_cell.items():
+            curves[f"{env}/{policy}"] = [(p.value, p.row.accuracy, p.row.ci_low, p.row.ci_high, p.row.verdict)
+                                         for p in pts]
+            if all(p.row.trees_accuracy == p.row.trees_accuracy for p in pts):  # no NaN
+                curves[f"{env}/{policy} (trees)"] = [(p.value, p.row.trees_accuracy, p.row.trees_accuracy,
+                                                      p.row.trees_accuracy, p.row.verdict) for p in pts]
         with atomic_path(out / f"scan_{family}.png") as tmp:
             scan_plot(curves, margin, UNITS[family.split("_")[0]], f"scan {family}", tmp)
         written += [out / f"scan_{family}.{ext}" for ext in ("csv", "md", "png")]
