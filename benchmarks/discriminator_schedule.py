@@ -44,10 +44,9 @@ from symsweep.discriminator import (
     Split,
     Standardiser,
     _loss_acc,
-    count_correct,
     train,
 )
-from symsweep.discriminator_inputs import padded_features
+from symsweep.discriminator_inputs import padded_features, with_diffs
 from symsweep.labelled import TEST, TRAIN, VAL
 from symsweep.seeding import derive_seed
 from symsweep.stages.matching import matched_subset
@@ -79,6 +78,14 @@ VARIANTS: dict[str, dict] = {
     "wide": {"embed_dim": 32},
     "longer": {"min_steps": 1500, "max_steps": 4000, "patience": 600},
     "m1000": {"min_steps": 1000, "max_steps": 3000, "patience": 400},
+    # Against memorising whole trajectories (pusher walls): random time crops, step differences.
+    "crop10": {"crop": 0.1},
+    "crop25": {"crop": 0.25},
+    "crop50": {"crop": 0.5},
+    "diffs": {"diffs": True},
+    "crop25+diffs": {"crop": 0.25, "diffs": True},
+    "crop50+diffs": {"crop": 0.5, "diffs": True},
+    "crop75+diffs": {"crop": 0.75, "diffs": True},
 }
 
 
@@ -126,22 +133,27 @@ def load(name: str):
     if matched:
         data = matched_subset(data, spec.labels.schema, list(spec.init_support), spec.seed)
     x, lengths = padded_features(data.trajs, spec.labels.schema)
-    tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
-    norm = Standardiser(x[tr], lengths[tr])
-    splits = [Split.from_numpy(norm(x[m]), lengths[m], data.label[m]) for m in (tr, va, te)]
+    splits = {d: make_splits(with_diffs(x, lengths) if d else x, lengths, data) for d in (False, True)}
     return splits, spec.test.discriminator, derive_seed(spec.seed, "train")
 
 
+def make_splits(x, lengths, data) -> list[Split]:
+    tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
+    norm = Standardiser(x[tr], lengths[tr])
+    return [Split.from_numpy(norm(x[m]), lengths[m], data.label[m]) for m in (tr, va, te)]
+
+
 def run(variant: str, splits, base: DiscriminatorConfig, seed: int) -> tuple[float, float, int, int]:
-    train_split, val_split, test_split = splits
+    cfg = base if variant == "old" else replace(base, **VARIANTS[variant])
+    train_split, val_split, test_split = splits[cfg.diffs]
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     if variant == "old":
         model, hist = old_train(train_split, val_split, seed)
     else:
-        model, hist = train(train_split, val_split, replace(base, **VARIANTS[variant]), seed)
+        model, hist = train(train_split, val_split, cfg, seed)
     wall = time.perf_counter() - t0
-    acc = count_correct(model, test_split) / len(test_split)
+    _, acc = _loss_acc(model, test_split)
     return acc, wall, hist.best_step, hist.steps[-1] if hist.steps else 0
 
 
@@ -159,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         for v in variants:
             acc, wall, best, steps = run(v, splits, base, seed)
             cols.append(f"{100 * acc:11.1f}% {wall:5.1f} {f'{best}/{steps}':>10s}")
-        print(f"{name:30s} {len(splits[0]):7d} {len(splits[2]):6d} " + " ".join(cols), flush=True)
+        print(f"{name:30s} {len(splits[False][0]):7d} {len(splits[False][2]):6d} " + " ".join(cols), flush=True)
     return 0
 
 

@@ -93,3 +93,56 @@ def test_learned_rule_edges():
     assert not History(train_loss=[0.6931 - 0.0005], initial_train_loss=0.6996, chance_loss=0.6931).learned
     assert not History(train_loss=[0.6931 - 0.005], initial_train_loss=0.6996, chance_loss=0.6931,
                        learned_tol=0.01).learned
+
+
+def test_crop_windows_lie_inside_each_trajectory():
+    from symsweep.discriminator import crop_batch, crop_windows
+
+    lengths = torch.tensor([1, 2, 5, 9, 10, 10])
+    mask = torch.arange(10)[None, :] < lengths[:, None]
+    gen = torch.Generator().manual_seed(0)
+    for crop in (0.1, 0.5, 0.99, 1.0):
+        for _ in range(50):
+            start, width = crop_windows(mask, crop, gen)
+            assert torch.equal(width, torch.clamp(torch.ceil(crop * lengths.double()).long(), min=1))
+            assert (start >= 0).all() and (start + width <= lengths).all()
+    # the gathered window is the trajectory's own steps start .. start + width - 1, shifted to 0
+    x = torch.arange(6 * 10, dtype=torch.float32).reshape(6, 10, 1).expand(-1, -1, 2).contiguous()
+    g1, g2 = torch.Generator().manual_seed(3), torch.Generator().manual_seed(3)
+    start, width = crop_windows(mask, 0.5, g1)
+    xc, mc = crop_batch(x, mask, 0.5, g2)
+    assert mc.shape == (6, int(width.max())) and torch.equal(mc.sum(dim=1), width)
+    for i in range(6):
+        w, s = int(width[i]), int(start[i])
+        assert torch.equal(xc[i, :w], x[i, s : s + w])
+
+
+def test_crop_default_reproduces_the_old_losses_and_crop_changes_them():
+    rng = np.random.default_rng(6)
+    tr, va = _split(rng, 50, separable=True), _split(rng, 20, separable=True)
+    _, h0 = train(tr, va, _cfg(), seed=7)
+    _, h1 = train(tr, va, _cfg(crop=0.0, diffs=False), seed=7)
+    assert h0.train_loss == h1.train_loss and h0.val_loss == h1.val_loss
+    # the first losses the loop gave before these options existed (this toy set, seed 7; exact
+    # on the machine that recorded them, rel 1e-6 leaves room for another CPU's float order)
+    assert h0.train_loss[:3] == pytest.approx([0.645046865940094, 0.6046127170324326, 0.5861808061599731],
+                                              rel=1e-6, abs=0)
+    _, h2 = train(tr, va, _cfg(crop=0.5), seed=7)
+    _, h3 = train(tr, va, _cfg(crop=0.5), seed=7)
+    assert h2.train_loss != h0.train_loss and h2.train_loss == h3.train_loss  # deterministic
+
+
+def test_diffs_are_the_exact_step_differences():
+    from symsweep.discriminator_inputs import with_diffs
+
+    rng = np.random.default_rng(7)
+    x = rng.standard_normal((4, 6, 3)).astype(np.float32)
+    lengths = np.array([6, 3, 1, 5])
+    out = with_diffs(x, lengths)
+    assert out.shape == (4, 6, 6) and out.dtype == x.dtype
+    assert np.array_equal(out[..., :3], x)
+    for i, L in enumerate(lengths):
+        assert np.array_equal(out[i, 0, 3:], np.zeros(3, np.float32))
+        for t in range(1, 6):
+            want = x[i, t] - x[i, t - 1] if t < L else np.zeros(3, np.float32)
+            assert np.array_equal(out[i, t, 3:], want)

@@ -47,6 +47,9 @@ class DiscriminatorConfig:
     weight_decay: float = 0.0
     num_threads: int = 1
     learned_tol: float = 0.001  # nats below the baseline a train loss must reach (History.learned)
+    # Augmentation and inputs, off by default (the paper's discriminator):
+    crop: float = 0.0  # > 0: each training batch sees a random window of ceil(crop * length) steps
+    diffs: bool = False  # append per-step differences of the fed features (discriminator_inputs.with_diffs)
 
 
 @dataclass
@@ -144,6 +147,35 @@ class Split:
         return self.y.shape[0]
 
 
+def crop_windows(mask: torch.Tensor, crop: float, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    """Random contiguous windows, one per row of ``mask`` (batch, T): (start, width).
+
+    A row of length L gets width ceil(crop * L) (at least 1, at most L) and a start drawn
+    uniformly from 0 .. L - width with ``gen``, so the window lies inside the trajectory.
+    """
+    lengths = mask.sum(dim=1)
+    width = torch.clamp(torch.ceil(crop * lengths.double()).long(), min=1)
+    width = torch.minimum(width, lengths.clamp(min=1))
+    room = (lengths - width + 1).clamp(min=1)
+    start = (torch.rand(mask.shape[0], generator=gen, dtype=torch.float64) * room).long().clamp(max=room - 1)
+    return start, width
+
+
+def crop_batch(x: torch.Tensor, mask: torch.Tensor, crop: float, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each trajectory cut to its random window and shifted to start at step 0.
+
+    The GRU is causal, so masking alone would still let it read the steps before the window
+    through its hidden state; the window is gathered to the front instead, padded to the
+    batch's widest window.
+    """
+    start, width = crop_windows(mask, crop, gen)
+    W = int(width.max())
+    t = torch.arange(W)
+    src = (start[:, None] + t[None, :]).clamp(max=x.shape[1] - 1)
+    out = torch.gather(x, 1, src.unsqueeze(-1).expand(-1, -1, x.shape[-1]))
+    return out, t[None, :] < width[:, None]
+
+
 def predict_logits(model: nn.Module, split: Split, batch_size: int = 1024) -> torch.Tensor:
     model.eval()
     out = []
@@ -204,7 +236,10 @@ def train(
         idx = perm[pos : pos + bs]
         pos += bs
         opt.zero_grad(set_to_none=True)
-        loss = loss_fn(model(train_split.x[idx], train_split.mask[idx]), train_split.y[idx])
+        xb, mb = train_split.x[idx], train_split.mask[idx]
+        if cfg.crop > 0:
+            xb, mb = crop_batch(xb, mb, float(cfg.crop), gen)
+        loss = loss_fn(model(xb, mb), train_split.y[idx])
         loss.backward()
         opt.step()
         step += 1

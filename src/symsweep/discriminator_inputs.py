@@ -50,3 +50,14 @@ def padded_features(trajs: Trajectories, schema: Schema) -> tuple[np.ndarray, np
     """(n_traj, T_max, n_features) float32 and the per-trajectory lengths."""
     feats = Trajectories(traj_id=trajs.traj_id, t=trajs.t, columns=feature_columns(trajs, schema))
     return feats.padded(feature_names(schema))
+
+
+def with_diffs(x: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """``x`` (n, T, F) with its per-step differences appended: (n, T, 2F).
+
+    The new features at step t are x[t] - x[t-1], 0 at t = 0 and on padding (t >= length).
+    """
+    d = np.zeros_like(x)
+    d[:, 1:] = x[:, 1:] - x[:, :-1]
+    d[np.arange(x.shape[1])[None, :] >= lengths[:, None]] = 0.0
+    return np.concatenate([x, d], axis=-1)
