@@ -46,7 +46,7 @@ from symsweep.discriminator import (
     _loss_acc,
     train,
 )
-from symsweep.discriminator_inputs import padded_features, with_diffs
+from symsweep.discriminator_inputs import gru_inputs, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL
 from symsweep.seeding import derive_seed
 from symsweep.stages.matching import matched_subset
@@ -86,6 +86,9 @@ VARIANTS: dict[str, dict] = {
     "crop25+diffs": {"crop": 0.25, "diffs": True},
     "crop50+diffs": {"crop": 0.5, "diffs": True},
     "crop75+diffs": {"crop": 0.75, "diffs": True},
+    "static": {"drop_static": True},
+    "crop50+diffs+static": {"crop": 0.5, "diffs": True, "drop_static": True},
+    "crop50+diffs+long": {"crop": 0.5, "diffs": True, "min_steps": 1500, "max_steps": 4000, "patience": 600},
 }
 
 
@@ -133,7 +136,7 @@ def load(name: str):
     if matched:
         data = matched_subset(data, spec.labels.schema, list(spec.init_support), spec.seed)
     x, lengths = padded_features(data.trajs, spec.labels.schema)
-    splits = {d: make_splits(with_diffs(x, lengths) if d else x, lengths, data) for d in (False, True)}
+    splits = {(s, d): make_splits(gru_inputs(x, lengths, s, d), lengths, data) for s in (False, True) for d in (False, True)}
     return splits, spec.test.discriminator, derive_seed(spec.seed, "train")
 
 
@@ -145,7 +148,7 @@ def make_splits(x, lengths, data) -> list[Split]:
 
 def run(variant: str, splits, base: DiscriminatorConfig, seed: int) -> tuple[float, float, int, int]:
     cfg = base if variant == "old" else replace(base, **VARIANTS[variant])
-    train_split, val_split, test_split = splits[cfg.diffs]
+    train_split, val_split, test_split = splits[cfg.drop_static, cfg.diffs]
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     if variant == "old":
@@ -171,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         for v in variants:
             acc, wall, best, steps = run(v, splits, base, seed)
             cols.append(f"{100 * acc:11.1f}% {wall:5.1f} {f'{best}/{steps}':>10s}")
-        print(f"{name:30s} {len(splits[False][0]):7d} {len(splits[False][2]):6d} " + " ".join(cols), flush=True)
+        print(f"{name:30s} {len(splits[False, False][0]):7d} {len(splits[False, False][2]):6d} " + " ".join(cols), flush=True)
     return 0
 
 

@@ -146,3 +146,21 @@ def test_diffs_are_the_exact_step_differences():
         for t in range(1, 6):
             want = x[i, t] - x[i, t - 1] if t < L else np.zeros(3, np.float32)
             assert np.array_equal(out[i, t, 3:], want)
+
+
+def test_static_features_are_the_per_trajectory_constants():
+    from symsweep.discriminator_inputs import gru_inputs, static_features
+
+    rng = np.random.default_rng(8)
+    x = rng.standard_normal((5, 7, 4))
+    lengths = np.array([7, 2, 1, 5, 7])
+    x[:, :, 1] = rng.standard_normal((5, 1))  # constant within each trajectory, not across them
+    x[:, :, 3] = 2.0
+    x[3, 6, 2] = x[3, 0, 2] = 9.0  # feature 2 varies ...
+    x[:, :, 2] = x[:, :1, 2]
+    x[3, 4, 2] = 1.0  # ... only inside trajectory 3
+    x[1, 5, 1] = 7.0  # padding of trajectory 1 does not count
+    assert static_features(x, lengths).tolist() == [False, True, False, True]
+    out = gru_inputs(x, lengths, drop_static=True, diffs=True)
+    assert out.shape == (5, 7, 4) and np.array_equal(out[..., :2], x[..., [0, 2]])
+    assert np.array_equal(gru_inputs(x, lengths), x)

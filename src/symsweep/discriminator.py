@@ -50,6 +50,7 @@ class DiscriminatorConfig:
     # Augmentation and inputs, off by default (the paper's discriminator):
     crop: float = 0.0  # > 0: each training batch sees a random window of ceil(crop * length) steps
     diffs: bool = False  # append per-step differences of the fed features (discriminator_inputs.with_diffs)
+    drop_static: bool = False  # drop features constant within every trajectory (discriminator_inputs.static_features)
 
 
 @dataclass

@@ -61,3 +61,19 @@ def with_diffs(x: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     d[:, 1:] = x[:, 1:] - x[:, :-1]
     d[np.arange(x.shape[1])[None, :] >= lengths[:, None]] = 0.0
     return np.concatenate([x, d], axis=-1)
+
+
+def static_features(x: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """(F,) bool: the features that never change within any trajectory (a per-episode constant
+    such as the pusher's ball radius or target, which names a trajectory without any dynamics)."""
+    mask = (np.arange(x.shape[1])[None, :] < lengths[:, None])[..., None]
+    hi = np.where(mask, x, -np.inf).max(axis=1)
+    lo = np.where(mask, x, np.inf).min(axis=1)
+    return np.all(hi - lo <= 0.0, axis=0)
+
+
+def gru_inputs(x: np.ndarray, lengths: np.ndarray, drop_static: bool = False, diffs: bool = False) -> np.ndarray:
+    """The fed features as the discriminator's options ask: static ones dropped, differences appended."""
+    if drop_static:
+        x = x[..., ~static_features(x, lengths)]
+    return with_diffs(x, lengths) if diffs else x

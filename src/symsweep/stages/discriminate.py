@@ -33,7 +33,7 @@ from symsweep.discriminator import (
     predict_logits,
     train,
 )
-from symsweep.discriminator_inputs import feature_groups, padded_features, with_diffs
+from symsweep.discriminator_inputs import feature_groups, gru_inputs, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema import Schema
 from symsweep.seeding import derive_seed, rng_for
@@ -139,8 +139,7 @@ def _splits(x: np.ndarray, lengths: np.ndarray, data: Labelled) -> tuple[Split, 
 def gru_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig, seed: int,
                on_epoch: EpochCallback | None = None) -> tuple[np.ndarray, History]:
     """Train on the train split, early-stop on validation; the test split's logits."""
-    if disc.diffs:
-        x = with_diffs(x, lengths)
+    x = gru_inputs(x, lengths, disc.drop_static, disc.diffs)
     train_split, val_split, test_split = _splits(x, lengths, data)
     model, hist = train(train_split, val_split, disc, seed, on_epoch)
     return predict_logits(model, test_split).numpy().astype(np.float64), hist
