@@ -18,3 +18,10 @@ weight_decay: 0.0         # 1e-2 froze the pusher GRU at chance (loss 0.693 thro
 num_threads: 1            # torch threads per job; jobs x threads should not exceed the cores
 learned_tol: 0.001        # nats below chance some train loss must reach, or the cell never reads
                           # symmetric (History.learned: ten times the noise of a recorded loss)
+# Options, off by default (the paper's discriminator). On the pusher's random policy the GRU
+# misses the walls that the trees find; per-step differences (diffs) let it see the bounces:
+# C3 51.9 -> 77.5, C8 68.9 -> 79.7, the general rotation 50.2 -> 52.5 (56.4 with crop: 0.5),
+# identity and C4 unchanged (benchmarks/discriminator_schedule.py; docs/benchmarks.md).
+crop: 0.0                 # > 0: each training batch sees a random window of ceil(crop x length) steps
+diffs: false              # append x[t] - x[t-1] of the fed features
+drop_static: false        # drop features constant within every trajectory
