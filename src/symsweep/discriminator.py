@@ -22,6 +22,9 @@ from torch import nn
 
 from symsweep.errors import TrainingError
 
+#: The default ``learned_tol``: how far below chance some train loss must go (History.learned).
+LEARNED_TOL = 0.001
+
 
 @dataclass
 class DiscriminatorConfig:
@@ -46,7 +49,7 @@ class DiscriminatorConfig:
     patience: int = 300  # in gradient steps, not evaluations
     weight_decay: float = 0.0
     num_threads: int = 1
-    learned_tol: float = 0.001  # nats below the baseline a train loss must reach (History.learned)
+    learned_tol: float = LEARNED_TOL  # nats below the baseline a train loss must reach (History.learned)
     # Augmentation and inputs, off by default (the paper's discriminator):
     crop: float = 0.0  # > 0: each training batch sees a random window of ceil(crop * length) steps
     diffs: bool = False  # append per-step differences of the fed features (discriminator_inputs.with_diffs)
@@ -69,7 +72,7 @@ class History:
     best_step: int = -1  # 0: no step beat the untrained model on validation loss
     initial_train_loss: float = math.nan
     chance_loss: float = math.nan
-    learned_tol: float = 0.001
+    learned_tol: float = LEARNED_TOL
 
     @property
     def learned(self) -> bool:

@@ -44,8 +44,8 @@ from fractions import Fraction
 import numpy as np
 
 from symsweep.errors import TransformError
-from symsweep.schema import Frame, Schema
-from symsweep.transforms import _PLANE, parse_transform
+from symsweep.schema import PLANE_AXES, Frame, Schema
+from symsweep.transforms import parse_transform
 from symsweep.verdict import ASYMMETRIC, SYMMETRIC
 
 #: The finest rotation a group can hold: 1/720 of a turn (half a degree).
@@ -158,15 +158,13 @@ def element(name: str, frame: Frame, verdict: str = "", accuracy: float = math.n
     R, _ = transform.sample(8, np.random.default_rng(0), np.zeros((8, frame.dim)))
     if frame.dim == 1:
         return Element(name, MIRROR if R[0, 0, 0] < 0 else ROTATION, verdict, accuracy, turn=Fraction(1, 4) if R[0, 0, 0] < 0 else Fraction(0))
-    if frame.dim == 2:
-        i, j = 0, 1
-        block = R
-    else:
+    block = R
+    if frame.dim == 3:
         k = frame.axes.index(frame.rotation_axis)
         if not np.allclose(R[:, k, k], 1.0, atol=1e-9) or not np.allclose(np.delete(R[:, :, k], k, axis=1), 0.0, atol=1e-9):
             return Element(name, OTHER, verdict, accuracy)  # moves or flips the rotation axis
-        i, j = _PLANE[k]
-        block = R[:, [i, j]][:, :, [i, j]]
+        plane = list(PLANE_AXES[k])
+        block = R[:, plane][:, :, plane]
     det = np.linalg.det(block)
     if transform.is_random:
         return Element(name, ALL_ROTATIONS if det[0] > 0 else ALL_MIRRORS, verdict, accuracy)

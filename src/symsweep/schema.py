@@ -29,9 +29,9 @@ KINDS = ("point", "vector", "axial", "angle", "relative_angle", "angular_rate", 
 #: Kinds whose value is an angle (wrapped, optionally stored as a (cos, sin) pair).
 ANGLE_KINDS = ("angle", "relative_angle")
 
-#: For an angle about each axis of a 3d frame, the in-plane basis (e1, e2) in which the angle
-#: is measured counter-clockwise, chosen so that (e1, e2, axis) is right-handed.
-_PLANE_3D = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
+#: For each axis of a 3d frame, the in-plane basis (e1, e2) with (e1, e2, axis) right-handed:
+#: angles about the axis are measured counter-clockwise in it, and rotations about it turn it.
+PLANE_AXES = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
 
 
 def wrap_angle(theta: np.ndarray) -> np.ndarray:
@@ -206,7 +206,7 @@ class Schema:
     def _plane(self, f: Field) -> tuple[int, int]:
         if self.frame.dim == 2:
             return 0, 1
-        return _PLANE_3D[self.frame.axis_index(f.about or self.frame.rotation_axis)]
+        return PLANE_AXES[self.frame.axis_index(f.about or self.frame.rotation_axis)]
 
     def _normal_index(self, f: Field) -> int | None:
         if self.frame.dim == 2:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symsweep.errors import TransformError
-from symsweep.schema import Frame, Schema
+from symsweep.schema import PLANE_AXES, Frame, Schema
 
 _TOKEN = re.compile(r"^(?:(identity)|c(\d+)(?:_(\w+))?|rotate(?:_(\w+))?|reflect_(\w+)|translate_(\w+))$")
 _NUMBER = r"(-?\d+(?:\.\d+)?)"
@@ -174,7 +174,7 @@ def _wrapped_offset(frame: Frame, axis: int, start: np.ndarray, rng: np.random.G
 def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) -> np.ndarray:
     if tok.op == "reflect" and tok.angle is not None:
         # Across the line at angle phi: rotate by -phi, negate the second in-plane axis, rotate back.
-        i, j = (0, 1) if d == 2 else _PLANE[tok.axis]
+        i, j = (0, 1) if d == 2 else PLANE_AXES[tok.axis]
         c, s = np.cos(2.0 * tok.angle), np.sin(2.0 * tok.angle)
         G = np.broadcast_to(np.eye(d), (n, d, d)).copy()
         G[:, i, i], G[:, i, j], G[:, j, i], G[:, j, j] = c, s, s, -c
@@ -192,10 +192,6 @@ def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) 
     return rotation_matrices(theta, d, tok.axis)
 
 
-#: The in-plane axes (e1, e2) of a rotation about each axis of a 3d frame, right-handed.
-_PLANE = {0: (1, 2), 1: (2, 0), 2: (0, 1)}
-
-
 def rotation_matrices(theta: np.ndarray, dim: int, axis: int | None) -> np.ndarray:
     """Right-handed rotations by ``theta`` about ``axis`` (ignored in 2d)."""
     c, s = np.cos(theta), np.sin(theta)
@@ -204,7 +200,7 @@ def rotation_matrices(theta: np.ndarray, dim: int, axis: int | None) -> np.ndarr
         G = np.empty((n, 2, 2))
         G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = c, -s, s, c
         return G
-    i, j = _PLANE[axis]
+    i, j = PLANE_AXES[axis]
     G = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
     G[:, i, i], G[:, i, j], G[:, j, i], G[:, j, j] = c, -s, s, c
     return G
