@@ -1,9 +1,10 @@
-# symsweep's primary config. Groups: env, policy, transform, discriminator, experiment.
+# symsweep's primary config. Groups: env, policy, transform, test, discriminator, experiment.
 #   python -m symsweep +experiment=quick -m
 defaults:
   - env: billiard
   - policy: random
   - transform: identity
+  - test: observational   # observational | interventional | replay (docs/interventions.md)
   - discriminator: gru
   - override hydra/sweeper: closure
   - _self_

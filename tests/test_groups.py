@@ -248,8 +248,8 @@ def test_the_report_writes_groups_md_and_csv_per_env_and_policy(tmp_path, caplog
     assert any("contradiction" in line for line in lines)
     assert any("group contradiction" in r.message for r in caplog.records)
     assert any("old has no recorded frame" in r.message for r in caplog.records)
-    assert closure_cells(rows, {"billiard": PLANE}) == [("billiard", "random", n) for n in
-                                                        ("rot270_z", "mirror0_z", "mirror45_z", "mirror135_z")]
+    assert closure_cells(rows, {"billiard": PLANE}) == [("billiard", "random", "observational", n) for n in
+                                                                         ("rot270_z", "mirror0_z", "mirror45_z", "mirror135_z")]
 
 
 @pytest.mark.slow

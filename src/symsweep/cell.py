@@ -61,7 +61,7 @@ class Where:
 
 
 def variant_name(spec: CellSpec, variant: str = "") -> str:
-    return run_name(spec.env_name, spec.policy_name, spec.transform + variant, spec.seed)
+    return run_name(spec.env_name, spec.policy_name, spec.transform + variant, spec.seed, spec.test.mode)
 
 
 def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
@@ -151,13 +151,16 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
     """Run the tests on ``data`` inside the cell's MLflow run, which records them (or the failure)."""
     name = variant_name(spec, variant)
     transform_name = spec.transform + variant
-    tags = cell_tags(spec.env_name, spec.policy_name, transform_name, spec.seed, key, spec.pool_key)
+    mode = spec.test.mode
+    tags = cell_tags(spec.env_name, spec.policy_name, transform_name, spec.seed, key, spec.pool_key, mode)
     tags.update({DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1],
                  FRAME: frame_tag(spec.labels.schema.frame)})
-    shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed)
+    shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed, mode)
     with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,
-                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **(extra_params or {})})
+                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **(extra_params or {})},
+               # interventional modes: how the transformed starts fared (stages/intervene)
+               metrics=dict(data.trajs.meta.get("starts") or {}))
         run.log_datasets(inputs)
         with progress_bar() as bar:
             # Counted in gradient steps: training may stop early, after its min_steps floor.
@@ -175,7 +178,11 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
     trees_txt = f", trees {100 * trees:.1f}%" if trees is not None else ""
     power = result.sensitivity
     power_txt = f", planted control detected rarity {power.detected:.3g}" if power is not None else ", no planted control"
-    log.info("%s: %s, accuracy %.1f%% [%.1f, %.1f]%s, p=%.2g, n_test=%d%s%s", name, result.verdict.upper(),
-             100 * t.accuracy, 100 * t.ci_low, 100 * t.ci_high, trees_txt, result.p_asymmetry, t.n, init_txt, power_txt)
+    starts = data.trajs.meta.get("starts") or {}
+    starts_txt = (f", transformed starts altered {starts['starts_altered_fraction']:.1%}, "
+                  f"ended at once {starts['starts_ended_fraction']:.1%}") if starts else ""
+    log.info("%s: %s, accuracy %.1f%% [%.1f, %.1f]%s, p=%.2g, n_test=%d%s%s%s", name, result.verdict.upper(),
+             100 * t.accuracy, 100 * t.ci_low, 100 * t.ci_high, trees_txt, result.p_asymmetry, t.n, init_txt, power_txt,
+             starts_txt)
     return result
 

@@ -55,8 +55,8 @@ def _half_width(r: Row) -> float:
 
 
 def diff(baseline: list[Row], candidate: list[Row]) -> list[Change]:
-    a = {(r.env, r.policy, r.transform): r for r in baseline}
-    b = {(r.env, r.policy, r.transform): r for r in candidate}
+    a = {(r.env, r.policy_label, r.transform): r for r in baseline}
+    b = {(r.env, r.policy_label, r.transform): r for r in candidate}
     changes = []
     for key in sorted(a.keys() | b.keys(), key=lambda k: (k[0], sort_key(k[2]), k[1])):
         ra, rb = a.get(key), b.get(key)
@@ -129,7 +129,7 @@ def compare(tracker: Tracker, experiment: str, outputs: Path, baseline: str | No
     rows_a, rows_b = collate(tracker, baseline), collate(tracker, candidate)
     changes = diff(rows_a, rows_b)
     out = Path(outputs) / experiment
-    n_cells = len({(r.env, r.policy, r.transform) for r in rows_a + rows_b})
+    n_cells = len({(r.env, r.policy_label, r.transform) for r in rows_a + rows_b})
     tables.write_files(out, {"compare.md": to_markdown(changes, experiment, baseline, candidate, n_cells),
                              "compare.csv": to_csv(changes)})
     console = console or Console()

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from symsweep.errors import DataError
+from symsweep.seeding import rng_for
 from symsweep.trajectories import Trajectories
 
 #: Split ids, as stored in a labelled file's ``split`` column.
@@ -32,3 +34,32 @@ class Labelled:
     def count(self, split: int) -> int:
         """How many trajectories are in ``split``."""
         return int((self.split == split).sum())
+
+
+def assign_splits(n: int, fractions: dict[str, float], rng: np.random.Generator) -> np.ndarray:
+    """Split ids per trajectory, with sizes rounded from the fractions and a random order."""
+    f = np.array([fractions["train"], fractions["val"], fractions["test"]], dtype=float)
+    if np.any(f <= 0):
+        raise DataError(f"data.splits must all be positive, got {fractions}")
+    counts = np.floor(f / f.sum() * n).astype(int)
+    counts[0] += n - counts.sum()
+    split = np.repeat(np.arange(3, dtype=np.int8), counts)
+    return split[rng.permutation(n)]
+
+
+def assign_labels(split: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Half of each split transformed (label 1), chosen at random."""
+    label = np.zeros(len(split), dtype=np.int8)
+    for s in (TRAIN, VAL, TEST):
+        idx = np.flatnonzero(split == s)
+        chosen = rng.permutation(idx)[: len(idx) // 2]
+        label[chosen] = 1
+    return label
+
+
+def split_and_label(n: int, fractions: dict[str, float], seed: int, transform_spec: str) -> tuple[np.ndarray, np.ndarray]:
+    """Each trajectory's split and label. The split depends only on the seed, so every cell of
+    a sweep (and every test mode) trains and tests on the same trajectories; the labelling is
+    drawn afresh per transform (see :mod:`symsweep.stages.transform`)."""
+    split = assign_splits(n, fractions, rng_for(seed, "split"))
+    return split, assign_labels(split, rng_for(seed, "label", transform_spec))

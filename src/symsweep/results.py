@@ -39,3 +39,10 @@ class Row:
     learned: bool = True
     planted_rarity: float = float("nan")  # the smallest planted violation detected (NaN: none)
     planted_required: float = float("nan")  # what "symmetric" needed (NaN: no planted control)
+    test: str = "observational"  # the test mode (config group ``test``): a row per mode
+
+    @property
+    def policy_label(self) -> str:
+        """The policy, with the test mode unless it is the observational one: what tells two
+        rows of one cell apart in a comparison or a scan (``rl (replay)``)."""
+        return self.policy if self.test == "observational" else f"{self.policy} ({self.test})"

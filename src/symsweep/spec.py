@@ -71,9 +71,29 @@ class DatasetSpec:
 Source = RolloutSpec | DatasetSpec
 
 
+#: The test modes (config group ``test``; docs/interventions.md): compare ``g tau`` with
+#: ``tau`` as recorded, or re-simulate from ``g s0`` with the policy in the loop, or replaying
+#: the transformed actions open loop.
+OBSERVATIONAL, INTERVENTIONAL, REPLAY = "observational", "interventional", "replay"
+MODES = (OBSERVATIONAL, INTERVENTIONAL, REPLAY)
+
+
+@dataclass(frozen=True)
+class InterventionSpec:
+    """How an interventional test mode re-simulates (``stages/intervene``): from transformed
+    starts with the policy in the loop (``interventional``), or replaying the transformed
+    actions open loop (``replay``)."""
+
+    mode: str  # interventional | replay
+    system: System
+    stride: int  # as the rollout recorded: a recorded action is held this many steps
+    batch: int  # at most this many copies per simulator batch
+
+
 @dataclass(frozen=True)
 class LabelSpec:
-    """One transform's labelled dataset: split, label half of each split, transform that half."""
+    """One transform's labelled dataset: split, label half of each split, transform that half
+    (observational), or re-simulate one half from transformed starts (``intervention``)."""
 
     transform: Transform
     schema: Schema  # as fed for this policy
@@ -81,6 +101,7 @@ class LabelSpec:
     splits: dict[str, float]
     key: str
     path: Path
+    intervention: InterventionSpec | None = None  # None: the observational test
 
 
 @dataclass(frozen=True)
@@ -116,6 +137,9 @@ class TestSpec:
     verdict: VerdictSpec
     initial_state: bool  # also run the initial-state control
     seed: int
+    #: observational, interventional or replay: only an observational test can be confounded
+    #: (in the others both classes start from g applied to the starts)
+    mode: str = OBSERVATIONAL
     trees: TreesConfig = field(default_factory=TreesConfig)  # the second discriminator
 
 

@@ -18,12 +18,14 @@ from pathlib import Path
 from typing import Any
 
 from hydra.errors import InstantiationException
-from hydra.utils import instantiate
+from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.containers import flatten, plain
 from symsweep.discriminator import DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
+from symsweep.envs.gymnasium_sim import GymnasiumSim
+from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.errors import DataError, SchemaError, SymsweepError
 from symsweep.policies.base import Policy
 from symsweep.policies.sb3 import normalizer_path
@@ -31,8 +33,11 @@ from symsweep.schema import Schema
 from symsweep.schema_parse import parse_schema
 from symsweep.seeding import content_hash, file_hash
 from symsweep.spec import (
+    MODES,
+    OBSERVATIONAL,
     CellSpec,
     DatasetSpec,
+    InterventionSpec,
     LabelSpec,
     RolloutSpec,
     SensitivitySpec,
@@ -145,7 +150,39 @@ def _env_schema(env_cfg: DictConfig) -> Schema:
 def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     """Everything that can be checked without data; raises SymsweepError with the reason."""
     schema = make_schema(cfg.env, cfg.policy)
-    return schema, parse_transform(cfg.transform.spec, schema)
+    transform = parse_transform(cfg.transform.spec, schema)
+    if test_mode(cfg) != OBSERVATIONAL:
+        check_restartable(cfg.env, test_mode(cfg))
+    return schema, transform
+
+
+def test_mode(cfg: DictConfig) -> str:
+    """The cell's test mode (config group ``test``); observational when the group is absent."""
+    mode = str((cfg.get("test") or {}).get("mode", OBSERVATIONAL))
+    if mode not in MODES:
+        raise SchemaError(f"test.mode {mode!r} is not a test mode; pick test={', test='.join(MODES)}")
+    return mode
+
+
+test_mode.__test__ = False  # not a pytest test, whatever its name
+
+
+def check_restartable(env_cfg: DictConfig, mode: str) -> None:
+    """An interventional mode needs a simulator that starts from given states: say so before
+    any work is done, naming the env and what to do."""
+    if env_cfg.get("path"):
+        raise SchemaError(f"test={mode} re-simulates from transformed starts, but env {env_cfg.name} replays recorded "
+                          "trajectories (a Parquet dataset) and has no simulator; use test=observational")
+    target = str(env_cfg.sim.get("_target_", ""))
+    try:
+        cls = get_class(target)
+    except Exception as e:  # noqa: BLE001 - hydra raises several kinds for a bad path
+        raise SchemaError(f"env {env_cfg.name}: sim._target_ {target!r} does not import: {e}") from None
+    if issubclass(cls, GymnasiumSim):
+        resolve_hook(str(env_cfg.sim.id), env_cfg.sim.get("reset_to"))
+    elif not (issubclass(cls, BatchedSim) and cls.can_reset_to()):
+        raise SchemaError(f"test={mode} needs env {env_cfg.name}'s simulator {target} to start from given states, and it "
+                          "has no reset_to(obs, rng) (symsweep.envs.base.BatchedSim); add one, or use test=observational")
 
 
 # ---------------------------------------------------------------------- input files
@@ -229,11 +266,12 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "seed": int(cfg.seed),
         "inputs": input_fingerprint(cfg) if inputs is None else inputs,
         "variant": variant,
-    }
+    } | ({"test": test_mode(cfg)} if test_mode(cfg) != OBSERVATIONAL else {})  # observational keys as before
 
 
 def cell_name(cfg: DictConfig, variant: str = "") -> str:
-    return run_name(str(cfg.env.name), str(cfg.policy.name), f"{cfg.transform.spec}{variant}", int(cfg.seed))
+    return run_name(str(cfg.env.name), str(cfg.policy.name), f"{cfg.transform.spec}{variant}", int(cfg.seed),
+                    test_mode(cfg))
 
 
 # ---------------------------------------------------------------------- resolution
@@ -267,12 +305,20 @@ def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
     )
 
 
-def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: Transform) -> LabelSpec:
+def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: Transform,
+                   mode: str = OBSERVATIONAL) -> LabelSpec:
     fractions = {k: float(v) for k, v in cfg.data.splits.items()}
-    key = labelled_key(source.key, schema, transform, int(cfg.seed), fractions)
+    key = labelled_key(source.key, schema, transform, int(cfg.seed), fractions, mode)
     safe = transform.spec.replace("+", "_then_")
-    path = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe / f"seed{cfg.seed}-{key}.parquet"
-    return LabelSpec(transform=transform, schema=schema, seed=int(cfg.seed), splits=fractions, key=key, path=path)
+    where = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe
+    if mode != OBSERVATIONAL:
+        where = where / mode
+    intervention = None
+    if mode != OBSERVATIONAL:
+        assert isinstance(source, RolloutSpec), "validate() refuses interventional tests on recorded data"
+        intervention = InterventionSpec(mode=mode, system=source.system, stride=source.stride, batch=source.batch)
+    return LabelSpec(transform=transform, schema=schema, seed=int(cfg.seed), splits=fractions, key=key,
+                     path=where / f"seed{cfg.seed}-{key}.parquet", intervention=intervention)
 
 
 def resolve_tests(cfg: DictConfig) -> TestSpec:
@@ -281,6 +327,7 @@ def resolve_tests(cfg: DictConfig) -> TestSpec:
         verdict=VerdictSpec(**{k: float(v) for k, v in plain(cfg.verdict).items()}),
         initial_state=bool(cfg.control.initial_state),
         seed=int(cfg.seed),
+        mode=test_mode(cfg),
         trees=TreesConfig(**plain(cfg.trees)),
     )
 
@@ -307,10 +354,11 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         transform=str(cfg.transform.spec),
         seed=int(cfg.seed),
         source=source,
-        labels=resolve_labels(cfg, source, schema, transform),
+        labels=resolve_labels(cfg, source, schema, transform, test_mode(cfg)),
         test=resolve_tests(cfg),
         sensitivity=resolve_sensitivity(cfg, source, schema),
-        matching=str(cfg.control.matching),
+        # An interventional test cannot be confounded, so it has nothing to match.
+        matching=str(cfg.control.matching) if test_mode(cfg) == OBSERVATIONAL else "off",
         init_support=tuple(plain(cfg.env.get("init_support")) or ()),
         key=cell_key(cfg, inputs=inputs),
         matched_key=cell_key(cfg, MATCHED_KEY, inputs),
@@ -318,6 +366,6 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
         params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator", "trees",
                                    "sensitivity")
-                for k, v in flatten(cfg[group], group).items()},
+                for k, v in flatten(cfg[group], group).items()} | {"test.mode": test_mode(cfg)},
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
     )

@@ -37,6 +37,7 @@ from mlflow.tracking.context.registry import resolve_tags
 from mlflow.utils.mlflow_tags import MLFLOW_DATASET_CONTEXT, MLFLOW_RUN_NOTE
 
 from symsweep.plots import learning_curve
+from symsweep.spec import OBSERVATIONAL
 from symsweep.stages.discriminate import CellResult
 from symsweep.verdict import FAILED, VERDICT_CODES
 
@@ -53,6 +54,8 @@ REUSED_FROM = "symsweep.reused_from"
 #: What a cell is: the report groups its rows by these.
 ENV, POLICY, TRANSFORM, SEED = "symsweep.env", "symsweep.policy", "symsweep.transform", "symsweep.seed"
 #: The trajectory test's own verdict, and the initial-state control's (and its most telling field).
+#: The cell's test mode (observational, interventional, replay); runs without it are observational.
+TEST_MODE = "symsweep.test"
 TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init_verdict", "symsweep.init_field"
 PLANTED_FEATURE = "symsweep.planted_feature"  # the feature the planted-violation control used
 FRAME = "symsweep.frame"  # the frame the cell's transforms act in (symsweep.groups places them by it)
@@ -66,20 +69,24 @@ EXPERIMENT_KIND, MODEL_TRAINING = "mlflow.experimentKind", "custom_model_develop
 _MAX_METRICS, _MAX_PARAMS, _MAX_TAGS = 1000, 100, 100
 
 
-def run_name(env: str, policy: str, transform: str, seed: int) -> str:
-    """A cell's name in logs and summaries: its path, env/policy/transform/seed."""
-    return f"{env}/{policy}/{transform}/seed{seed}"
+def run_name(env: str, policy: str, transform: str, seed: int, test: str = OBSERVATIONAL) -> str:
+    """A cell's name in logs and summaries: its path, env/policy/transform[/test]/seed."""
+    mode = "" if test == OBSERVATIONAL else f"/{test}"
+    return f"{env}/{policy}/{transform}{mode}/seed{seed}"
 
 
-def display_name(env: str, policy: str, transform: str, seed: int) -> str:
+def display_name(env: str, policy: str, transform: str, seed: int, test: str = OBSERVATIONAL) -> str:
     """A cell's MLflow run name: the transform first, so that the UI's cut-short names still
-    tell cells apart (``c2 · billiard/random · s0``)."""
-    return f"{transform} · {env}/{policy} · s{seed}"
+    tell cells apart (``c2 · billiard/random · s0``, ``c2 [replay] · billiard/random · s0``)."""
+    mode = "" if test == OBSERVATIONAL else f" [{test}]"
+    return f"{transform}{mode} · {env}/{policy} · s{seed}"
 
 
-def cell_tags(env: str, policy: str, transform: str, seed: int, key: str, pool_key: str) -> dict[str, str]:
+def cell_tags(env: str, policy: str, transform: str, seed: int, key: str, pool_key: str,
+              test: str = OBSERVATIONAL) -> dict[str, str]:
     """The tags the report groups by, and the key that reruns look cells up by."""
-    return {CELL_KEY: key, ENV: env, POLICY: policy, TRANSFORM: transform, SEED: str(seed), POOL_KEY: pool_key}
+    return {CELL_KEY: key, ENV: env, POLICY: policy, TRANSFORM: transform, SEED: str(seed), POOL_KEY: pool_key,
+            TEST_MODE: test}
 
 
 def tracking_uri(raw: str, root: Path | None = None) -> str:

@@ -45,6 +45,27 @@ class BatchedSim(ABC):
     def observe(self, state: Any) -> np.ndarray:
         """The (n, n_state) observation, columns in :attr:`state_columns` order."""
 
+    def reset_to(self, obs: np.ndarray, rng: np.random.Generator) -> Any:
+        """States that observe as the rows of ``obs`` (n, n_state), :attr:`state_columns` order.
+
+        This is what the interventional test modes need (docs/interventions.md): a start the
+        data never held, ``g s0``, simulated to see what really happens from it. Hidden
+        variables that an observation does not hold (the UAV's gust phases, the thrust) are
+        drawn from ``rng``, from their distribution given what is observed, so that
+        ``reset_to(observe(reset(n)))`` starts the same distribution of episodes as ``reset``:
+        otherwise the identity cell of an interventional sweep would read asymmetric.
+
+        A row the simulator cannot take as given (a ball outside the box, a pusher fingertip
+        that disagrees with its joints) is taken as the simulator itself would take it, and
+        the state observes differently from the row; the caller reports how often.
+        """
+        raise NotImplementedError(f"{type(self).__name__} cannot start from given states (no reset_to)")
+
+    @classmethod
+    def can_reset_to(cls) -> bool:
+        """Whether this class implements :meth:`reset_to` (checked before a sweep starts)."""
+        return cls.reset_to is not BatchedSim.reset_to
+
     def done(self, state: Any) -> np.ndarray:
         """Per-copy termination flags; by default episodes run to the horizon."""
         return np.zeros(self.observe(state).shape[0], dtype=bool)

@@ -60,6 +60,16 @@ class BilliardSim(BatchedSim):
         vel = rng.normal(scale=self.speed_std, size=(n, self.n_balls, 2))
         return BilliardState(pos=pos, vel=vel)
 
+    def reset_to(self, obs: np.ndarray, rng: np.random.Generator) -> BilliardState:
+        """Balls at the observed positions and velocities; there is nothing hidden.
+
+        A position outside the box (a translated start) is folded back in by the walls' own
+        rule, as a step would fold it, so the state observes differently from that row.
+        """
+        obs = np.asarray(obs, dtype=float).reshape(-1, self.n_balls, 4)
+        pos, vel = reflect_into_box(obs[..., :2], obs[..., 2:], self.L)
+        return BilliardState(pos=pos, vel=vel)
+
     def step(self, state: BilliardState, action: np.ndarray) -> BilliardState:
         force = np.clip(action, self.action_low, self.action_high).reshape(-1, self.n_balls, 2)
         acc = force / self.mass

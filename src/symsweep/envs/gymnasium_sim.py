@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 from symsweep.envs.base import BatchedSim
+from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.errors import SchemaError
 
 
@@ -54,8 +55,10 @@ class GymnasiumSim(BatchedSim):
     max_batch = 256
 
     def __init__(self, id: str, kwargs: dict[str, Any] | None = None, horizon: int = 200,
-                 imports: tuple[str, ...] | list[str] = ()) -> None:
+                 imports: tuple[str, ...] | list[str] = (), reset_to: str | None = None) -> None:
         self.env_id, self.kwargs, self.imports = id, dict(kwargs or {}), tuple(imports)
+        #: ``module:function`` of the reset hook (None: the built-in one for the ID, if any)
+        self.reset_hook = reset_to
         probe = make_env(id, self.kwargs, self.imports)
         self.observation_space, self.action_space = probe.observation_space, probe.action_space
         probe.close()
@@ -83,6 +86,15 @@ class GymnasiumSim(BatchedSim):
         seeds = rng.integers(0, 2**31 - 1, size=n)
         obs = np.stack([np.asarray(e.reset(seed=int(s))[0], dtype=np.float64).ravel() for e, s in zip(envs, seeds, strict=True)])
         return {"envs": envs, "obs": obs, "done": np.zeros(n, dtype=bool)}
+
+    def reset_to(self, obs: np.ndarray, rng: np.random.Generator) -> dict:
+        """Each copy reset (a fresh time limit and hidden state), then put into its row of
+        ``obs`` by the env's reset hook (:mod:`symsweep.envs.reset_hooks`)."""
+        hook = resolve_hook(self.env_id, self.reset_hook)
+        state = self.reset(len(obs), rng)
+        for i, (env, row) in enumerate(zip(state["envs"], np.asarray(obs, dtype=np.float64), strict=True)):
+            state["obs"][i] = np.asarray(hook(env, row.reshape(self.observation_space.shape), rng), dtype=np.float64).ravel()
+        return state
 
     def step(self, state: dict, action: np.ndarray) -> dict:
         obs, done = state["obs"].copy(), state["done"].copy()

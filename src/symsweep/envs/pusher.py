@@ -356,18 +356,26 @@ class PusherSim(BatchedSim):
     def reset(self, n: int, rng: np.random.Generator) -> PusherState:
         return self.reset_to(self.sample_initial(n, rng))
 
-    def reset_to(self, init: np.ndarray) -> PusherState:
+    def reset_to(self, init: np.ndarray, rng: np.random.Generator | None = None) -> PusherState:
         """Start copy i of the batch in the state ``init[i]`` (n, 13), STATE_COLUMNS order.
 
-        The tip columns are ignored (they follow from q1, q2); the ball starts on the floor,
-        rolling without slipping at its given velocity. This is how the equivariance tests
-        start from a transformed initial state.
+        Nothing is drawn (``rng`` is unused): the observation holds the whole state. The tip
+        columns are ignored, because the fingertip follows from the joint angles q1, q2 of an
+        arm whose base is fixed at the origin. A transformed start whose tip disagrees with its
+        joints (any translation) is simulated from the joints, so it observes differently from
+        the row: that is exactly why translations are not symmetries of a fixed-base arm. A
+        ball centre outside the pen is clamped to the nearest point the ball fits (the walls
+        are half-spaces, and PyBullet would otherwise eject it). The ball starts on the floor,
+        rolling without slipping at its given velocity. The equivariance tests start from a
+        transformed initial state this way too.
         """
         init = np.array(init, dtype=np.float64, ndmin=2)
         if init.ndim != 2 or init.shape[1] != len(STATE_COLUMNS):
             raise ValueError(
                 f"reset_to takes (n, {len(STATE_COLUMNS)}) states, got shape {init.shape}"
             )
+        room = (self.half_width - init[:, _R])[:, None]
+        init[:, _BALL : _BALL + 2] = np.clip(init[:, _BALL : _BALL + 2], -room, room)
         self._ensure_clients(init.shape[0])
         for i, row in enumerate(init):
             self._pose(i, row)

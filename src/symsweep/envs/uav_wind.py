@@ -261,6 +261,85 @@ class UAVWindSim(BatchedSim):
         s._gusts = self._gusts(s)
         return s
 
+    #: candidates drawn per row when the hidden wind is drawn given the observed wind
+    wind_candidates = 1024
+
+    def reset_to(self, obs: np.ndarray, rng: np.random.Generator) -> UAVState:
+        """Vehicles that observe as ``obs`` (n, 27) at the start of an episode (t = 0).
+
+        Hidden from the observation are the thrust (set to hover, as every start has it), the
+        yaw rate (the observed rate about z: exact while the thrust axis is vertical, as at
+        every start) and the wind's make-up: its mean, and the gusts' amplitudes, frequencies
+        and phases, of which only the sum at t = 0 is observed. These are drawn from their
+        distribution *given* that sum (:meth:`_wind_given`), so that the wind reproduces the
+        observed one exactly at the start and varies afterwards as the wind of such a start
+        would. Drawing them from ``reset``'s prior instead would give the mean wind a vertical
+        part that no original has, which an interventional identity cell detects.
+
+        A start below the ground (z >= 0, a mirrored altitude) is taken as given: the episode
+        ends at once, as ``done`` says.
+        """
+        obs = np.asarray(obs, dtype=float)
+        if obs.ndim != 2 or obs.shape[1] != len(STATE_COLUMNS):
+            raise ValueError(f"reset_to takes (n, {len(STATE_COLUMNS)}) observations, got shape {obs.shape}")
+        n = obs.shape[0]
+        d = obs[:, 6:9].copy()
+        norm = np.linalg.norm(d, axis=1)
+        d[norm < 1e-9] = (0.0, 0.0, -1.0)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        mean, amp, freq, phase = self._wind_given(obs[:, 13:16], rng)
+        payload = obs[:, 17].copy()
+        s = UAVState(
+            pos=obs[:, 0:3].copy(), vel=obs[:, 3:6].copy(), thrust_dir=d, thrust=(self.mass + payload) * G,
+            omega=obs[:, 10:13].copy(), yaw=_wrap(obs[:, 9]), yaw_rate=obs[:, 12].copy(), wind_mean=mean,
+            gust_amp=amp, gust_freq=freq, gust_phase=phase, temperature=obs[:, 16].copy(), payload=payload,
+            battery=obs[:, 18].copy(), target1=obs[:, 19:22].copy(), target2=obs[:, 22:25].copy(),
+            reached=obs[:, 25:27] > 0.5, t=np.zeros(n),
+        )
+        s._gusts = self._gusts(s)
+        return s
+
+    def _wind_given(self, w0: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
+        """Mean wind, gust amplitudes, frequencies and phases drawn given the wind ``w0`` at t = 0.
+
+        ``reset`` draws a speed s and an azimuth (the horizontal mean m), phases phi_k, and
+        amplitudes a_k = c(s) D z_k with z_k standard normal, c(s) = 0.3 + 0.2 s and
+        D = diag(1, 1, 0.3); the wind at t = 0 is w0 = m + sum_k a_k sin(phi_k). Given
+        (s, azimuth, phi), w0 is Gaussian, so the posterior of (s, azimuth, phi) is the prior
+        weighted by that Gaussian's density at w0: one of ``wind_candidates`` prior draws is
+        picked with those weights (sampling importance resampling, by the Gumbel-max trick),
+        and the z_k are then drawn exactly from their Gaussian conditional on the linear
+        constraint. The frequencies are independent of w0, so they come from the prior.
+        """
+        n, k, M = w0.shape[0], self.gusts, int(self.wind_candidates)
+        freq = rng.uniform(0.05, 0.5, size=(n, k))
+        if k == 0:
+            return w0.copy(), np.zeros((n, 0, 3)), freq, np.zeros((n, 0))
+        axes = np.array([1.0, 1.0, 0.3])
+        mean, amp, phase = np.zeros((n, 3)), np.zeros((n, k, 3)), np.zeros((n, k))
+        for lo in range(0, n, 128):
+            w = w0[lo : lo + 128]
+            m = w.shape[0]
+            speed = rng.uniform(*self.wind_speed, size=(m, M))
+            azimuth = rng.uniform(-np.pi, np.pi, size=(m, M))
+            phi = rng.uniform(-np.pi, np.pi, size=(m, M, k))
+            u = np.sin(phi)
+            q = np.maximum(np.einsum("mck,mck->mc", u, u), 1e-300)
+            c = 0.3 + 0.2 * speed
+            r = w[:, None, :] - np.stack([speed * np.cos(azimuth), speed * np.sin(azimuth), np.zeros_like(speed)], -1)
+            var = (c * c * q)[..., None] * axes**2
+            logw = -0.5 * (r * r / var).sum(-1) - 0.5 * np.log(var).sum(-1)
+            pick = np.argmax(logw + rng.gumbel(size=logw.shape), axis=1)
+            rows = np.arange(m)
+            s_, a_, u_, q_, c_, r_ = (x[rows, pick] for x in (speed, azimuth, u, q, c, r))
+            z = rng.normal(size=(m, k, 3))
+            target = r_ / (c_[:, None] * axes)  # what sum_k u_k z_k must equal, per component
+            z += u_[:, :, None] * ((target - np.einsum("mk,mkj->mj", u_, z)) / q_[:, None])[:, None, :]
+            mean[lo : lo + m] = np.stack([s_ * np.cos(a_), s_ * np.sin(a_), np.zeros(m)], -1)
+            amp[lo : lo + m] = z * c_[:, None, None] * axes
+            phase[lo : lo + m] = phi[rows, pick]
+        return mean, amp, freq, phase
+
     def step(self, s: UAVState, action: np.ndarray) -> UAVState:
         # Vectors as (3, n) rows: every line below is the equation in the module docstring, one
         # component row at a time where components differ.

@@ -17,6 +17,7 @@ from omegaconf import DictConfig
 from symsweep.callbacks import sweep_info
 from symsweep.stages.group_summary import closure_cells, frames_of
 from symsweep.stages.report import collate_runs
+from symsweep.systems import test_mode
 from symsweep.tracking import Tracker
 
 log = logging.getLogger(__name__)
@@ -34,15 +35,15 @@ def closure_batch(config: DictConfig, finished: Sequence[JobReturn]) -> list[lis
     children = Tracker(info["tracking_uri"]).children(info["parent_run_id"])
     margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
     predicted = closure_cells(collate_runs(children), frames_of(children), margin)
-    templates: dict[tuple[str, str], list[str]] = {}
+    templates: dict[tuple[str, str, str], list[str]] = {}
     for job in finished:
-        cell = (str(job.cfg.env.name), str(job.cfg.policy.name))
+        cell = (str(job.cfg.env.name), str(job.cfg.policy.name), test_mode(job.cfg))
         templates.setdefault(cell, [o for o in job.overrides if not (_key(o) == "transform" or _key(o).startswith("transform."))])
     batch = []
-    for env, policy, spec in predicted:
-        base = templates.get((env, policy))
+    for env, policy, mode, spec in predicted:
+        base = templates.get((env, policy, mode))
         if base is None:
-            log.warning("closure: no finished job of %s/%s to copy settings from; %s not run", env, policy, spec)
+            log.warning("closure: no finished %s job of %s/%s to copy settings from; %s not run", mode, env, policy, spec)
             continue
         batch.append([*base, "transform=custom", f"transform.spec={spec}"])
     return batch

@@ -37,7 +37,7 @@ from symsweep.discriminator_inputs import feature_groups, gru_inputs, padded_fea
 from symsweep.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema import Schema
 from symsweep.seeding import derive_seed, rng_for
-from symsweep.spec import TestSpec, VerdictSpec
+from symsweep.spec import OBSERVATIONAL, TestSpec, VerdictSpec
 from symsweep.summary_discriminator import TreesConfig, fit_scores, summarise
 from symsweep.two_sample import ScoreTests, bonferroni_min, equivalence_p, score_tests
 from symsweep.verdict import (
@@ -104,6 +104,10 @@ class CellResult:
     rule: VerdictSpec = field(default_factory=VerdictSpec)
     init_field: str = ""  # which start test was most telling ("all" or a field name)
     sensitivity: Sensitivity | None = None  # None: no planted control shown for this cell
+    #: the test mode; only an observational cell can be confounded. In the interventional
+    #: modes both classes start from g applied to the starts, so a start that differs is the
+    #: simulator refusing to take ``g s0`` as given: a property of the dynamics, not a confound
+    mode: str = OBSERVATIONAL
 
     @property
     def p_values(self) -> dict[str, float]:
@@ -122,7 +126,7 @@ class CellResult:
 
     @property
     def verdict(self) -> str:
-        if self.init is not None and self.init.verdict == ASYMMETRIC:
+        if self.mode == OBSERVATIONAL and self.init is not None and self.init.verdict == ASYMMETRIC:
             return CONFOUNDED
         sensitive = self.sensitivity is not None and self.sensitivity.shown
         return cell_verdict(self.p_asymmetry, self.p_equivalence, self.history.learned, sensitive,
@@ -193,6 +197,7 @@ def run_tests(
     """The trajectory test and (if enabled) the initial-state control on one labelled dataset."""
     x, lengths = padded_features(data.trajs, schema)
     result = score_cell(x, lengths, data, spec, on_epoch)
+    result.mode = spec.mode
     if spec.initial_state:
         result.init, result.init_field = initial_state_control(x, lengths, data, schema, spec.discriminator,
                                                                spec.verdict, spec.seed)

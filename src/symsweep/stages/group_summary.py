@@ -8,8 +8,9 @@ logged as warnings: they mean low power or a bug, and must be seen.
 
 Each transform counts once, with the best answer the sweep has for it: the cell as run, or,
 where that cell is confounded (its starts alone differ) and was re-run on matched starts,
-the matched re-run (``<transform>@matched``, shown under that name). The test mode is
-``observational``, the only one today: a future interventional mode gets summaries of its own.
+the matched re-run (``<transform>@matched``, shown under that name). Each test mode
+(observational, interventional, replay) gets summaries of its own: the data's group, the closed
+loop's and the environment's.
 """
 
 from __future__ import annotations
@@ -46,27 +47,24 @@ def _best(r: Row) -> float:
     return max((a for a in (r.accuracy, r.trees_accuracy) if a == a), default=r.accuracy)
 
 
-OBSERVATIONAL = "observational"
-
-
-def _answers(rows: list[Row]) -> dict[tuple[str, str], dict[str, Row]]:
-    """Per (env, policy), each base transform's row: the matched re-run replaces a confounded one."""
-    out: dict[tuple[str, str], dict[str, Row]] = defaultdict(dict)
+def _answers(rows: list[Row]) -> dict[tuple[str, str, str], dict[str, Row]]:
+    """Per (env, policy, test mode), each base transform's row: the matched re-run replaces a
+    confounded one."""
+    out: dict[tuple[str, str, str], dict[str, Row]] = defaultdict(dict)
     for r in sorted(rows, key=lambda r: "@" in r.transform):  # plain rows first
         if r.verdict == FAILED:
             continue
         base = r.transform.partition("@")[0]
-        current = out[(r.env, r.policy)].get(base)
+        current = out[(r.env, r.policy, r.test)].get(base)
         if current is None or (current.verdict == CONFOUNDED and "@" in r.transform):
-            out[(r.env, r.policy)][base] = r
+            out[(r.env, r.policy, r.test)][base] = r
     return out
 
 
 def group_summaries(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[GroupSummary]:
-    """One summary per (env, policy) whose env recorded its frame."""
+    """One summary per (env, policy, test mode) whose env recorded its frame."""
     out = []
-    for (env, policy), answers in _answers(rows).items():
-        mode = OBSERVATIONAL
+    for (env, policy, mode), answers in _answers(rows).items():
         tested = [(r.transform, r.verdict, _best(r)) for r in answers.values()]
         if env not in frames:
             log.warning("groups: %s has no recorded frame (cells from an older symsweep); rerun them to place "
@@ -124,6 +122,6 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
     return [out / "groups.md", out / "groups.csv"], lines
 
 
-def closure_cells(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[tuple[str, str, str]]:
-    """The (env, policy, transform) cells that the groups predict and no cell ran."""
-    return [(s.env, s.policy, name) for s in group_summaries(rows, frames, margin) for name in s.predicted]
+def closure_cells(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[tuple[str, str, str, str]]:
+    """The (env, policy, test mode, transform) cells that the groups predict and no cell ran."""
+    return [(s.env, s.policy, s.mode, name) for s in group_summaries(rows, frames, margin) for name in s.predicted]

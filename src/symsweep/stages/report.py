@@ -27,7 +27,7 @@ from symsweep import tables
 from symsweep.errors import SymsweepError
 from symsweep.plots import heatmap
 from symsweep.results import Row
-from symsweep.spec import VerdictSpec
+from symsweep.spec import MODES, OBSERVATIONAL, VerdictSpec
 from symsweep.stages.group_summary import frames_of, write_groups
 from symsweep.stages.scans import write_scans
 from symsweep.store import atomic_path
@@ -38,6 +38,7 @@ from symsweep.tracking import (
     ERROR,
     POLICY,
     POOL_KEY,
+    TEST_MODE,
     TRANSFORM,
     VERDICT,
     Tracker,
@@ -75,7 +76,7 @@ def _latest_per_cell(runs: list) -> list:
     return list(best.values())
 
 
-def _one_configuration(cell: tuple[str, str, str], runs: list) -> list:
+def _one_configuration(cell: tuple[str, ...], runs: list) -> list:
     """The runs of the latest configuration of a cell: seeds of one configuration are repeats,
     another configuration (a parent resumed with changed settings, or a grid over some other
     parameter) is not, and pooling it in would blend two different results into one row."""
@@ -106,17 +107,18 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
     Each row is decided again here, after Holm's correction across every row of the sweep
     (the family the report names): a sweep of twenty cells tests twenty hypotheses, and its
     "asymmetric" and "symmetric" verdicts must hold for the table as a whole."""
-    groups: dict[tuple[str, str, str], list] = defaultdict(list)
+    groups: dict[tuple[str, str, str, str], list] = defaultdict(list)
     for r in _latest_per_cell(children):
         t = r.data.tags
-        groups[(t.get(ENV, "?"), t.get(POLICY, "?"), t.get(TRANSFORM, "?"))].append(r)
+        groups[(t.get(ENV, "?"), t.get(POLICY, "?"), t.get(TRANSFORM, "?"), t.get(TEST_MODE, OBSERVATIONAL))].append(r)
     rows, rules = [], []
-    for (env, policy, transform), runs in groups.items():
-        runs = _one_configuration((env, policy, transform), runs)
+    for (env, policy, transform, mode), runs in groups.items():
+        runs = _one_configuration((env, policy, transform) + ((mode,) if mode != OBSERVATIONAL else ()), runs)
         ok = [r for r in runs if r.info.status == "FINISHED" and "n_test" in r.data.metrics]
         if not ok:
             err = next((r.data.tags.get(ERROR, "") for r in runs if r.data.tags.get(ERROR)), "not finished")
-            rows.append(Row(env, policy, transform, math.nan, math.nan, math.nan, math.nan, FAILED, 0, math.nan, 0, math.nan, err))
+            rows.append(Row(env, policy, transform, math.nan, math.nan, math.nan, math.nan, FAILED, 0, math.nan, 0,
+                            math.nan, err, test=mode))
             rules.append(None)
             continue
         params = ok[0].data.params
@@ -125,14 +127,14 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
             alpha=float(params.get("verdict.alpha", 0.01) if alpha is None else alpha),
             confidence=float(params.get("verdict.confidence", 0.95)),
         )
-        rows.append(_pooled((env, policy, transform), ok, rule))
+        rows.append(_pooled((env, policy, transform), ok, rule, mode))
         rules.append(rule)
     _correct_for_sweep(rows, rules)
-    rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy))
+    rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy, MODES.index(r.test) if r.test in MODES else 9))
     return rows
 
 
-def _pooled(cell: tuple[str, str, str], ok: list, rule: VerdictSpec) -> Row:
+def _pooled(cell: tuple[str, str, str], ok: list, rule: VerdictSpec, mode: str = OBSERVATIONAL) -> Row:
     """One row from a cell's finished repeats: their test sets are independent, so the pooled
     correct counts are binomial, and "some statistic fired" over seeds is Bonferroni's."""
     m = [r.data.metrics for r in ok]
@@ -167,6 +169,7 @@ def _pooled(cell: tuple[str, str, str], ok: list, rule: VerdictSpec) -> Row:
         gru_auc=_mean_metric(m, "gru_auc"), trees_auc=_mean_metric(m, "trees_auc"),
         learned=all(x.get("learned", 1.0) > 0 for x in m),
         planted_rarity=planted, planted_required=min(required) if all(math.isfinite(q) for q in required) else math.nan,
+        test=mode,
     )
 
 
@@ -200,18 +203,31 @@ def cell_text(row: Row, bold: tuple[str, str] = ("", "")) -> str:
     return txt + MARKS.get(row.verdict, "")
 
 
+def column_name(row: Row, modes: set[str]) -> str:
+    """A table column: the policy, and the test mode when the env's rows have more than one."""
+    return row.policy if len(modes) <= 1 else f"{row.policy} ({row.test})"  # what Row.policy_label reads
+
+
 def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[str, str], Row]]]:
-    out: dict[str, tuple[list[str], list[str], dict]] = {}
+    """Per env: its transforms, its columns (policies; side by side per test mode when a sweep
+    ran several), and the row of each (transform, column)."""
+    modes: dict[str, set[str]] = defaultdict(set)
     for r in rows:
-        transforms, policies, cells = out.setdefault(r.env, ([], [], {}))
+        modes[r.env].add(r.test)
+    out: dict[str, tuple[list[str], list[str], dict]] = {}
+    order: dict[str, tuple] = {}
+    for r in rows:
+        transforms, columns, cells = out.setdefault(r.env, ([], [], {}))
+        col = column_name(r, modes[r.env])
         if r.transform not in transforms:
             transforms.append(r.transform)
-        if r.policy not in policies:
-            policies.append(r.policy)
-        cells[(r.transform, r.policy)] = r
-    for transforms, policies, _ in out.values():
+        if col not in columns:
+            columns.append(col)
+            order[col] = (r.policy != "random", r.policy, MODES.index(r.test) if r.test in MODES else 9)
+        cells[(r.transform, col)] = r
+    for transforms, columns, _ in out.values():
         transforms.sort(key=sort_key)
-        policies.sort(key=lambda p: (p != "random", p))
+        columns.sort(key=lambda c: order[c])
     return out
 
 
@@ -254,7 +270,8 @@ def to_latex(rows: list[Row]) -> str:
 
 
 def to_csv(rows: list[Row]) -> str:
-    fields = list(CONTRACT) + [f for f in asdict(rows[0]) if f not in CONTRACT] if rows else list(CONTRACT)
+    first = [*CONTRACT, "test"]  # the contract, then the test mode: a row per (cell, mode)
+    fields = first + [f for f in asdict(rows[0]) if f not in first] if rows else first
     return tables.csv_text(fields, ([asdict(r)[f] for f in fields] for r in rows))
 
 

@@ -42,7 +42,7 @@ def scan_families(rows: list[Row]) -> dict[str, list[Point]]:
     for r in rows:
         hit = scan_point(r.transform)
         if hit is not None:
-            families[hit[0]].append(Point(r.env, r.policy, hit[1], r))
+            families[hit[0]].append(Point(r.env, r.policy_label, hit[1], r))
     return {f: sorted(pts, key=lambda p: (p.env, p.policy, p.value)) for f, pts in families.items() if len(pts) > 1}
 
 

@@ -50,6 +50,35 @@ class Batch:
     lengths: np.ndarray  # (n,) int64: rows per trajectory
     metrics: dict[str, np.ndarray]  # name -> (n,)
     pid: int
+    #: with given starts: which copies' first observation differs from the start asked for
+    #: (the simulator could not take it as given), and which ended at once
+    start_altered: np.ndarray | None = None
+    start_ended: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Starts:
+    """Episodes to run from given states (the interventional tests) instead of ``sim.reset``.
+
+    ``obs`` (n, n_state) are the observations to start from. ``actions``, if given, are
+    replayed open loop instead of asking the policy: (n, T, n_action), action t at step t, and
+    copy i runs at most ``steps[i]`` steps (the actions it has).
+    """
+
+    obs: np.ndarray
+    actions: np.ndarray | None = None
+    steps: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.obs)
+
+    def part(self, lo: int, hi: int) -> Starts:
+        cut = (lambda a: None if a is None else a[lo:hi])  # noqa: E731
+        return Starts(self.obs[lo:hi], cut(self.actions), cut(self.steps))
+
+
+#: How far an observed start may lie from the one asked for and still count as taken as given.
+START_TOL = 1e-5
 
 
 def batch_sizes(n_traj: int, batch: int) -> list[int]:
@@ -84,18 +113,20 @@ class _EpisodeMetrics:
 
 def run_batch(
     sim: BatchedSim,
-    policy: Policy,
+    policy: Policy | None,
     n: int,
     rng: np.random.Generator,
     stride: int,
     metrics: bool,
     shared: bool = False,
     scratch: dict | None = None,
+    starts: Starts | None = None,
 ) -> Batch:
     """Run ``n`` copies to their end (or the horizon), recording every ``stride``-th step.
 
     ``shared``: put the recorded rows in shared memory (for a pool worker to hand back).
     ``scratch``: keeps the recording buffer for the next batch (fresh memory is slow to touch).
+    ``starts``: start from these states (``sim.reset_to``), replaying their actions if given.
     """
     n_obs = len(sim.state_columns)
     n_cols = n_obs + len(sim.action_columns)
@@ -110,11 +141,24 @@ def run_batch(
     alive = np.zeros((n_rec, n), dtype=bool)
     live = np.ones(n, dtype=bool)
     ends = _EpisodeMetrics(n, metrics)
-    state = sim.reset(n, rng)
-    policy.reset(n, rng)
+    altered = ended = None
+    if starts is None:
+        state = sim.reset(n, rng)
+    else:
+        state = sim.reset_to(starts.obs, rng)
+        first = sim.observe(state)
+        altered = ~np.all(np.abs(first - starts.obs) <= START_TOL * (1.0 + np.abs(starts.obs)), axis=1)
+        ended = np.asarray(sim.done(state), dtype=bool).copy()
+    replay = starts is not None and starts.actions is not None
+    if not replay:
+        policy.reset(n, rng)
     for t in range(sim.horizon):
+        if replay:
+            live &= t < starts.steps
+            if not live.any():
+                break
         obs = sim.observe(state)
-        act = policy.act(obs, rng)
+        act = starts.actions[:, min(t, starts.actions.shape[1] - 1)] if replay else policy.act(obs, rng)
         if t % stride == 0:
             k = t // stride
             rows[:n_obs, k] = obs.T
@@ -138,7 +182,8 @@ def run_batch(
         shm.close()
     else:
         block = np.take(rows.reshape(n_cols, -1), k * n + traj, axis=1)
-    return Batch(block=block, lengths=keep.sum(axis=1), metrics=ends.values, pid=os.getpid())
+    return Batch(block=block, lengths=keep.sum(axis=1), metrics=ends.values, pid=os.getpid(),
+                 start_altered=altered, start_ended=ended)
 
 
 def assemble(parts: list[Batch], columns: tuple[str, ...], dt: float, stride: int) -> Rollout:

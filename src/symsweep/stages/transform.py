@@ -20,34 +20,14 @@ import numpy as np
 
 from symsweep.cache import cached_output
 from symsweep.errors import DataError
-from symsweep.labelled import TEST, TRAIN, VAL, Labelled
+from symsweep.labelled import Labelled, split_and_label
 from symsweep.schema import Schema
 from symsweep.seeding import content_hash, rng_for
-from symsweep.spec import LabelSpec
-from symsweep.store import read_trajectories, write_trajectories
+from symsweep.spec import OBSERVATIONAL, LabelSpec
+from symsweep.stages.intervene import intervene
+from symsweep.store import read_metadata, read_trajectories, write_trajectories
 from symsweep.trajectories import Trajectories
 from symsweep.transforms import Transform
-
-
-def assign_splits(n: int, fractions: dict[str, float], rng: np.random.Generator) -> np.ndarray:
-    """Split ids per trajectory, with sizes rounded from the fractions and a random order."""
-    f = np.array([fractions["train"], fractions["val"], fractions["test"]], dtype=float)
-    if np.any(f <= 0):
-        raise DataError(f"data.splits must all be positive, got {fractions}")
-    counts = np.floor(f / f.sum() * n).astype(int)
-    counts[0] += n - counts.sum()
-    split = np.repeat(np.arange(3, dtype=np.int8), counts)
-    return split[rng.permutation(n)]
-
-
-def assign_labels(split: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Half of each split transformed (label 1), chosen at random."""
-    label = np.zeros(len(split), dtype=np.int8)
-    for s in (TRAIN, VAL, TEST):
-        idx = np.flatnonzero(split == s)
-        chosen = rng.permutation(idx)[: len(idx) // 2]
-        label[chosen] = 1
-    return label
 
 
 def label_and_transform(
@@ -56,8 +36,7 @@ def label_and_transform(
     """Split, label, and apply ``transform`` to the label-1 trajectories (fed columns only)."""
     if trajs.n_traj < 6:
         raise DataError(f"only {trajs.n_traj} trajectories; a two-sample test needs at least 6 (2 per split)")
-    split = assign_splits(trajs.n_traj, fractions, rng_for(seed, "split"))
-    label = assign_labels(split, rng_for(seed, "label", transform.spec))
+    split, label = split_and_label(trajs.n_traj, fractions, seed, transform.spec)
     keep = schema.fed_columns
     anchor_cols = list(schema.field(schema.frame.anchor).columns) if schema.frame.anchor else []
     cols = {c: trajs.columns[c].astype(np.float32, copy=True) for c in dict.fromkeys(keep + anchor_cols)}
@@ -74,10 +53,13 @@ def label_and_transform(
     return Labelled(out, label, split)
 
 
-def labelled_key(rollout_key: str, schema: Schema, transform: Transform, seed: int, fractions: dict) -> str:
-    return content_hash(
-        {"rollout": rollout_key, "schema": schema.to_dict(), "transform": transform.spec, "seed": seed, "splits": fractions}
-    )
+def labelled_key(rollout_key: str, schema: Schema, transform: Transform, seed: int, fractions: dict,
+                 mode: str = OBSERVATIONAL) -> str:
+    content = {"rollout": rollout_key, "schema": schema.to_dict(), "transform": transform.spec, "seed": seed,
+               "splits": fractions}
+    if mode != OBSERVATIONAL:  # the observational key is what it always was: cached files stay valid
+        content["test"] = mode
+    return content_hash(content)
 
 
 def ensure_labelled(spec: LabelSpec, rollout_file: Path, rollout_key: str) -> Path:
@@ -85,11 +67,25 @@ def ensure_labelled(spec: LabelSpec, rollout_file: Path, rollout_key: str) -> Pa
     schema = spec.schema
 
     def build(tmp: Path) -> None:
-        trajs = read_trajectories(rollout_file, columns=schema.columns)
-        schema.check_values(trajs.columns, str(rollout_file))
-        data = label_and_transform(trajs, schema, spec.transform, spec.seed, spec.splits)
+        starts: dict[str, float] = {}
+        if spec.intervention is None:
+            trajs = read_trajectories(rollout_file, columns=schema.columns)
+            schema.check_values(trajs.columns, str(rollout_file))
+            data = label_and_transform(trajs, schema, spec.transform, spec.seed, spec.splits)
+        else:
+            meta = read_metadata(rollout_file)  # every state and action column, to start from
+            columns = list(meta.get("state_columns", [])) + list(meta.get("action_columns", []))
+            if not columns:
+                raise DataError(f"{rollout_file}: no state_columns in its metadata, so it cannot be re-simulated; "
+                                "delete it to roll it out again")
+            trajs = read_trajectories(rollout_file, columns=list(dict.fromkeys(columns + schema.columns)))
+            schema.check_values(trajs.columns, str(rollout_file))
+            data, report = intervene(trajs, schema, spec.transform, spec.seed, spec.splits, spec.intervention)
+            starts = report.metrics()
         data.trajs.meta.update(
             {
+                "test": spec.intervention.mode if spec.intervention else OBSERVATIONAL,
+                "starts": starts,
                 "kind": "labelled",
                 "transform": spec.transform.spec,
                 "source": str(rollout_file),
