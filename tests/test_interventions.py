@@ -311,3 +311,35 @@ def test_the_report_shows_the_modes_side_by_side_and_the_csv_has_a_test_column()
     assert header[:10] == ["env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict",
                            "n_test", "test"]
     assert "| rl |" in to_markdown(rows[:1]).replace(" rl |", " rl |")  # one mode: the plain policy column
+
+
+# ---------------------------------------------------------------------- end to end
+
+
+@pytest.mark.slow
+def test_a_sweep_over_the_three_modes_through_the_cli(tmp_path):
+    """``test=observational,interventional,replay -m``: one row per mode, side by side, and
+    the interventional rows neither confounded nor matched; refused modes exit non-zero."""
+    import csv
+
+    from tests.helpers.cli import run_cli
+
+    tiny = ["data.n_traj=200", "discriminator.min_steps=40", "discriminator.max_steps=80", "experiment_name=modes",
+            "sensitivity.enabled=false", "hydra/launcher=basic"]
+    r = run_cli(["-m", "symsweep", "transform=identity,translate_x", "test=observational,interventional,replay", *tiny, "-m"],
+                tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    with open(tmp_path / "outputs/modes/table.csv") as fh:
+        table = list(csv.DictReader(fh))
+    assert {(row["transform"], row["test"]) for row in table if not row["transform"].endswith("@matched")} == {
+        (t, m) for t in ("identity", "translate_x") for m in ("observational", "interventional", "replay")}
+    assert all(row["verdict"] != "confounded" for row in table if row["test"] != "observational")
+    assert all(row["test"] == "observational" for row in table if row["transform"].endswith("@matched"))
+    assert "| transform | random (observational) | random (interventional) | random (replay) |" in (
+        tmp_path / "outputs/modes/table.md").read_text()
+    assert list((tmp_path / "data/labelled/billiard/random/translate_x").glob("interventional/seed0-*.parquet"))
+    refused = run_cli(["-m", "symsweep", "env=gymnasium", "env.id=Blackjack-v1", "test=replay",
+                       "env.schema={frame: {dim: 1d, axes: [x]}, fields: {s: {kind: scalar, obs: [0]}}}", *tiny],
+                      tmp_path)
+    assert refused.returncode != 0 and "cannot start from given states" in refused.stdout + refused.stderr
+    assert not (tmp_path / "data/rollouts/Blackjack-v1").exists()
