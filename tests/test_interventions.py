@@ -343,3 +343,21 @@ def test_a_sweep_over_the_three_modes_through_the_cli(tmp_path):
                       tmp_path)
     assert refused.returncode != 0 and "cannot start from given states" in refused.stdout + refused.stderr
     assert not (tmp_path / "data/rollouts/Blackjack-v1").exists()
+
+
+def test_holm_runs_over_each_test_mode_apart():
+    """A mode's verdicts must not weaken because other modes were swept beside it."""
+    from symsweep.spec import VerdictSpec
+    from symsweep.stages.report import _correct_for_sweep
+
+    def row(test: str, transform: str, p_eq: float) -> Row:
+        r = Row("billiard", "random", transform, 0.5, 0.48, 0.52, 1.0, "", 2000, 0.0, 1, 0.5, "", test=test,
+                p_equivalence=p_eq, trees_accuracy=0.5, learned=True, planted_rarity=0.02, planted_required=0.05)
+        return r
+
+    rows = [row("observational", "c4", 0.01), row("observational", "c2", 0.001)]
+    rows += [row("interventional", t, 1e-3) for t in ("a", "b", "c", "d", "e", "f")]
+    _correct_for_sweep(rows, [VerdictSpec()] * len(rows))
+    assert [r.holm_family for r in rows] == [2, 2, 6, 6, 6, 6, 6, 6]
+    assert rows[0].p_equivalence_adjusted == pytest.approx(0.01)  # not 0.01 x 8
+    assert rows[0].verdict == "symmetric"

@@ -179,8 +179,17 @@ def _mean_metric(metrics: list[dict], name: str) -> float:
 
 
 def _correct_for_sweep(rows: list[Row], rules: list[VerdictSpec | None]) -> None:
-    """Holm-adjust the rows' p-values over the sweep, then give each row its verdict."""
-    live = [i for i, rule in enumerate(rules) if rule is not None]
+    """Holm-adjust the rows' p-values over the sweep, then give each row its verdict.
+
+    The family is the sweep's cells of one test mode. Each mode asks its own question of the
+    same transforms (is the data symmetric; is the closed loop; is the environment), and a
+    mode's table must read the same whether it was swept alone or beside the others: one
+    family over all of them would make each mode's verdicts weaker for every mode added."""
+    for mode in dict.fromkeys(r.test for r in rows):
+        _correct_family(rows, rules, [i for i, rule in enumerate(rules) if rule is not None and rows[i].test == mode])
+
+
+def _correct_family(rows: list[Row], rules: list[VerdictSpec | None], live: list[int]) -> None:
     p_adj = holm([rows[i].p_value for i in live])
     eq_adj = holm([rows[i].p_equivalence for i in live])
     for i, pa, pe in zip(live, p_adj, eq_adj, strict=True):
@@ -306,9 +315,11 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     for tab in to_rich(rows):
         console.print(tab)
     console.print(LEGEND)
-    family = max((r.holm_family for r in rows), default=0)
-    console.print(f"multiple testing: Holm over the {family} cells of this sweep (parent run {parent_id}), "
-                  "for both the asymmetry and the equivalence p-values (table.csv: p_adjusted, p_equivalence_adjusted)")
+    families = {r.test: r.holm_family for r in rows}
+    over = (f"the {max(families.values(), default=0)} cells of this sweep" if len(families) <= 1 else
+            "each test mode's cells of this sweep (" + ", ".join(f"{m}: {k}" for m, k in families.items()) + ")")
+    console.print(f"multiple testing: Holm over {over} (parent run {parent_id}), for both the asymmetry and the "
+                  "equivalence p-values (table.csv: p_adjusted, p_equivalence_adjusted)")
     console.print(f"written: {out}/table.{{md,tex,csv,png}}  (MLflow parent run {parent_id})")
     for line in scan_lines + group_lines:
         console.print(line)
