@@ -10,6 +10,10 @@ trajectories. Which half is transformed is drawn afresh for each transform: with
 labelling, the chance fluctuations of symmetric cells would all be the same fluctuation, and a
 whole table could sit a few points off 50% together. Only the fed columns are stored, so a
 labelled file is never larger than the rollout it came from.
+
+This is the observational test. The interventional modes (``test=interventional|replay``)
+make their labelled files here too, with the same splits and labels, but class 1 is simulated
+anew from transformed starts (:mod:`symsweep.stages.intervene`).
 """
 
 from __future__ import annotations
