@@ -151,12 +151,12 @@ def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     """Everything that can be checked without data; raises SymsweepError with the reason."""
     schema = make_schema(cfg.env, cfg.policy)
     transform = parse_transform(cfg.transform.spec, schema)
-    if test_mode(cfg) != OBSERVATIONAL:
-        check_restartable(cfg.env, test_mode(cfg))
+    if mode_of(cfg) != OBSERVATIONAL:
+        check_restartable(cfg.env, mode_of(cfg))
     return schema, transform
 
 
-def test_mode(cfg: DictConfig) -> str:
+def mode_of(cfg: DictConfig) -> str:
     """The cell's test mode (config group ``test``); observational when the group is absent."""
     mode = str((cfg.get("test") or {}).get("mode", OBSERVATIONAL))
     if mode not in MODES:
@@ -164,7 +164,6 @@ def test_mode(cfg: DictConfig) -> str:
     return mode
 
 
-test_mode.__test__ = False  # not a pytest test, whatever its name
 
 
 def check_restartable(env_cfg: DictConfig, mode: str) -> None:
@@ -266,12 +265,12 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "seed": int(cfg.seed),
         "inputs": input_fingerprint(cfg) if inputs is None else inputs,
         "variant": variant,
-    } | ({"test": test_mode(cfg)} if test_mode(cfg) != OBSERVATIONAL else {})  # observational keys as before
+    } | ({"test": mode_of(cfg)} if mode_of(cfg) != OBSERVATIONAL else {})  # observational keys as before
 
 
 def cell_name(cfg: DictConfig, variant: str = "") -> str:
     return run_name(str(cfg.env.name), str(cfg.policy.name), f"{cfg.transform.spec}{variant}", int(cfg.seed),
-                    test_mode(cfg))
+                    mode_of(cfg))
 
 
 # ---------------------------------------------------------------------- resolution
@@ -327,7 +326,7 @@ def resolve_tests(cfg: DictConfig) -> TestSpec:
         verdict=VerdictSpec(**{k: float(v) for k, v in plain(cfg.verdict).items()}),
         initial_state=bool(cfg.control.initial_state),
         seed=int(cfg.seed),
-        mode=test_mode(cfg),
+        mode=mode_of(cfg),
         trees=TreesConfig(**plain(cfg.trees)),
     )
 
@@ -354,11 +353,11 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         transform=str(cfg.transform.spec),
         seed=int(cfg.seed),
         source=source,
-        labels=resolve_labels(cfg, source, schema, transform, test_mode(cfg)),
+        labels=resolve_labels(cfg, source, schema, transform, mode_of(cfg)),
         test=resolve_tests(cfg),
         sensitivity=resolve_sensitivity(cfg, source, schema),
         # An interventional test cannot be confounded, so it has nothing to match.
-        matching=str(cfg.control.matching) if test_mode(cfg) == OBSERVATIONAL else "off",
+        matching=str(cfg.control.matching) if mode_of(cfg) == OBSERVATIONAL else "off",
         init_support=tuple(plain(cfg.env.get("init_support")) or ()),
         key=cell_key(cfg, inputs=inputs),
         matched_key=cell_key(cfg, MATCHED_KEY, inputs),
@@ -366,6 +365,6 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
         params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator", "trees",
                                    "sensitivity")
-                for k, v in flatten(cfg[group], group).items()} | {"test.mode": test_mode(cfg)},
+                for k, v in flatten(cfg[group], group).items()} | {"test.mode": mode_of(cfg)},
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
     )

@@ -17,7 +17,7 @@ from omegaconf import DictConfig
 from symsweep.callbacks import sweep_info
 from symsweep.stages.group_summary import closure_cells, frames_of
 from symsweep.stages.report import collate_runs
-from symsweep.systems import test_mode
+from symsweep.systems import mode_of
 from symsweep.tracking import Tracker
 
 log = logging.getLogger(__name__)
@@ -37,7 +37,7 @@ def closure_batch(config: DictConfig, finished: Sequence[JobReturn]) -> list[lis
     predicted = closure_cells(collate_runs(children), frames_of(children), margin)
     templates: dict[tuple[str, str, str], list[str]] = {}
     for job in finished:
-        cell = (str(job.cfg.env.name), str(job.cfg.policy.name), test_mode(job.cfg))
+        cell = (str(job.cfg.env.name), str(job.cfg.policy.name), mode_of(job.cfg))
         templates.setdefault(cell, [o for o in job.overrides if not (_key(o) == "transform" or _key(o).startswith("transform."))])
     batch = []
     for env, policy, mode, spec in predicted:
