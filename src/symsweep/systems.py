@@ -164,8 +164,6 @@ def mode_of(cfg: DictConfig) -> str:
     return mode
 
 
-
-
 def check_restartable(env_cfg: DictConfig, mode: str) -> None:
     """An interventional mode needs a simulator that starts from given states: say so before
     any work is done, naming the env and what to do."""
