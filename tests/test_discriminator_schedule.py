@@ -76,7 +76,8 @@ def test_learned_is_false_without_updates_on_noise():
 def test_learned_is_true_on_a_separable_toy_set():
     rng = np.random.default_rng(5)
     tr, va = _split(rng, 128, separable=True), _split(rng, 64, separable=True)
-    model, hist = train(tr, va, _cfg(lr=1e-2, min_steps=150, max_steps=300), seed=0)
+    # decisive stopping off: this asks whether the loss left chance, not when the cell was decided
+    model, hist = train(tr, va, _cfg(lr=1e-2, min_steps=150, max_steps=300, decisive=False), seed=0)
     assert hist.learned
     assert hist.best_step > 0 and max(hist.val_accuracy) > 0.9
 

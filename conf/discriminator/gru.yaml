@@ -25,3 +25,19 @@ learned_tol: 0.001        # nats below chance some train loss must reach, or the
 crop: 0.0                 # > 0: each training batch sees a random window of ceil(crop x length) steps
 diffs: false              # append x[t] - x[t-1] of the fed features
 drop_static: false        # drop features constant within every trajectory
+# Decisive stopping: the floor above protects a cell that looks symmetric; a cell already
+# decided does not pay it. After each evaluation, training stops once the validation
+# accuracy's exact (Clopper-Pearson) lower bound lies above 0.5 + decisive_margin, at level
+# decisive_alpha / (max_steps / eval_every): Bonferroni over every look the budget allows, so
+# the chance that any look stops on a model no better than 0.5 + margin is at most
+# decisive_alpha. The test split is never looked at, so its p-values stay exact. The quick
+# sweep's verdicts are unchanged with it; its decided cells stop at step 100-250 instead of
+# 1,000-1,400 (docs/benchmarks.md#decisive-stopping). The GRU accuracy of a decided cell is then
+# the accuracy at which it was decided, not its plateau; decisive: false gives the plateau.
+decisive: true
+decisive_margin: ${verdict.margin}
+decisive_alpha: 0.01
+# Where it trains: auto (a GPU when torch sees one, else the CPU) | cpu | cuda | cuda:N.
+# cuda without a GPU stops the sweep before any work. The features go to the device once
+# per cell; several jobs (hydra.launcher.n_jobs) can share one GPU (docs/benchmarks.md#gpu).
+device: auto

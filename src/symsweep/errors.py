@@ -24,3 +24,7 @@ class TransformError(SymsweepError):
 
 class TrainingError(SymsweepError):
     """The discriminator could not be trained (for example the loss diverged)."""
+
+
+class ConfigError(SymsweepError):
+    """A setting is invalid, or asks for something this machine does not have (a GPU)."""

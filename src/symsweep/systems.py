@@ -22,7 +22,8 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.containers import flatten, plain
-from symsweep.discriminator import DiscriminatorConfig
+from symsweep.devices import resolve_device
+from symsweep.discriminator import RUNTIME_ONLY, DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
 from symsweep.errors import DataError, SchemaError, SymsweepError
 from symsweep.policies.base import Policy
@@ -144,6 +145,7 @@ def _env_schema(env_cfg: DictConfig) -> Schema:
 
 def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     """Everything that can be checked without data; raises SymsweepError with the reason."""
+    resolve_device(cfg.discriminator.get("device", "auto"))  # cuda on a machine without one
     schema = make_schema(cfg.env, cfg.policy)
     return schema, parse_transform(cfg.transform.spec, schema)
 
@@ -220,7 +222,7 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "env": plain(cfg.env),
         "policy": plain(cfg.policy),
         "transform": cfg.transform.spec,
-        "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k != "num_threads"},
+        "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k not in RUNTIME_ONLY},
         "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
         "verdict": plain(cfg.verdict),
         "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},

@@ -55,6 +55,7 @@ ENV, POLICY, TRANSFORM, SEED = "symsweep.env", "symsweep.policy", "symsweep.tran
 #: The trajectory test's own verdict, and the initial-state control's (and its most telling field).
 TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init_verdict", "symsweep.init_field"
 PLANTED_FEATURE = "symsweep.planted_feature"  # the feature the planted-violation control used
+STOP_REASON, DEVICE = "symsweep.stop_reason", "symsweep.device"  # why and where the GRU's training ended
 FRAME = "symsweep.frame"  # the frame the cell's transforms act in (symsweep.groups places them by it)
 #: The content hashes of a cell's rollout and labelled files (also the digests of its inputs).
 DATA_HASH, LABELLED_HASH = "symsweep.data_hash", "symsweep.labelled_hash"
@@ -339,6 +340,7 @@ class CellRun:
             "n_test": t.n,
             "n_train": result.n_train,
             "best_step": h.best_step,
+            "steps_run": h.steps[-1] if h.steps else 0,
             "initial_train_loss": h.initial_train_loss,
             "learned": float(h.learned),
         }
@@ -349,7 +351,7 @@ class CellRun:
                             f"{d.name}_tail_count": d.scores.tail_count, f"{d.name}_tail_expected": d.scores.tail_expected,
                             f"{d.name}_p_equivalence": d.p_equivalence})
             metrics.update({f"p_{k}": v for k, v in d.p_values.items()})
-        tags = {VERDICT: result.verdict, TEST_VERDICT: t.verdict}
+        tags = {VERDICT: result.verdict, TEST_VERDICT: t.verdict, STOP_REASON: h.stop_reason, DEVICE: h.device}
         if result.sensitivity is not None:
             s = result.sensitivity
             metrics.update(planted_rarity=s.detected, planted_required=s.required,

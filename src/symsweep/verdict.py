@@ -83,6 +83,16 @@ def binomial_sf(correct: int, n: int) -> float:
     return float(binomtest(int(correct), int(n), 0.5, alternative="greater").pvalue)
 
 
+def lower_bound(correct: int, n: int, level: float) -> float:
+    """The exact (Clopper-Pearson) one-sided lower confidence bound on an accuracy at ``level``:
+    the true accuracy lies below it with probability at most ``level``."""
+    if n <= 0:
+        return 0.0
+    ci = binomtest(int(correct), int(n), 0.5, alternative="greater").proportion_ci(
+        confidence_level=1.0 - level, method="exact")
+    return float(ci.low)
+
+
 def inside_margin(lo: float, hi: float, margin: float) -> bool:
     """Whether an interval lies inside 0.5 +- margin: the positive claim of symmetry."""
     return 0.5 - margin <= lo and hi <= 0.5 + margin

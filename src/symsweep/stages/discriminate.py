@@ -24,7 +24,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import torch
 
+from symsweep.devices import resolve_device
 from symsweep.discriminator import (
     DiscriminatorConfig,
     History,
@@ -129,20 +131,26 @@ class CellResult:
                             self.rule.alpha, equivalence_alpha(self.rule.confidence))
 
 
-def _splits(x: np.ndarray, lengths: np.ndarray, data: Labelled) -> tuple[Split, Split, Split]:
-    """Train, validation and test as tensors, standardised on the train split's real steps."""
+def _splits(x: np.ndarray, lengths: np.ndarray, data: Labelled,
+            device: torch.device | str = "cpu") -> tuple[Split, Split, Split]:
+    """Train, validation and test as tensors on ``device``, standardised on the train split's real steps."""
     tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
     norm = Standardiser(x[tr], lengths[tr])
-    return tuple(Split.from_numpy(norm(x[m]), lengths[m], data.label[m]) for m in (tr, va, te))
+    return tuple(Split.from_numpy(norm(x[m]), lengths[m], data.label[m], device) for m in (tr, va, te))
 
 
 def gru_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig, seed: int,
                on_epoch: EpochCallback | None = None) -> tuple[np.ndarray, History]:
-    """Train on the train split, early-stop on validation; the test split's logits."""
+    """Train on the train split, stop on validation; the test split's logits.
+
+    The three splits go to ``disc.device`` once. Training never sees the test split: it is
+    scored exactly once, by the model training returned, so its statistics stay valid
+    whatever the stopping rule looked at.
+    """
     x = gru_inputs(x, lengths, disc.drop_static, disc.diffs)
-    train_split, val_split, test_split = _splits(x, lengths, data)
+    train_split, val_split, test_split = _splits(x, lengths, data, resolve_device(disc.device))
     model, hist = train(train_split, val_split, disc, seed, on_epoch)
-    return predict_logits(model, test_split).numpy().astype(np.float64), hist
+    return predict_logits(model, test_split).cpu().numpy().astype(np.float64), hist
 
 
 def trees_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, cfg: TreesConfig, seed: int) -> np.ndarray:

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from symsweep.cache import cached_output
+from symsweep.discriminator import RUNTIME_ONLY
 from symsweep.discriminator_inputs import feature_names, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema import Schema
@@ -97,7 +98,7 @@ def subsample(data: Labelled, counts: dict[str, int], rng: np.random.Generator) 
 
 def sensitivity_key(sens: SensitivitySpec, test: TestSpec, counts: dict[str, int] | None) -> str:
     assert sens.labels is not None
-    disc = {k: v for k, v in asdict(test.discriminator).items() if k != "num_threads"}
+    disc = {k: v for k, v in asdict(test.discriminator).items() if k not in RUNTIME_ONLY}
     trees = {k: v for k, v in asdict(test.trees).items() if k != "num_threads"}
     return content_hash({"labels": sens.labels.key, "discriminator": disc, "trees": trees,
                          "verdict": asdict(test.verdict), "seed": test.seed, "rarities": sorted(sens.rarities),
