@@ -9,6 +9,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import torch
 from mlflow.tracking import MlflowClient
 
 from tests.helpers.cli import ROOT, read_table, run_cli
@@ -89,6 +90,16 @@ def test_bad_cell_fails_the_sweep_before_any_work(tmp_path):
     assert r.returncode != 0
     assert "rotate_x" in r.stderr and "2d frame" in r.stderr
     assert not (tmp_path / "data").exists()
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="needs a machine without a GPU")
+def test_cuda_without_a_gpu_stops_before_any_work_naming_the_field(tmp_path):
+    r = run_cli(["-m", "symsweep", "transform=c4", "discriminator.device=cuda", *TINY], tmp_path)
+    assert_clean_failure(r, tmp_path, "discriminator.device=cuda", "no GPU")
+    assert r.returncode == 2 and not (tmp_path / "data").exists()
+    r = run_cli(["-m", "symsweep", "transform=identity,c4", "discriminator.device=cuda", *TINY, "-m"], tmp_path)
+    assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "discriminator.device=cuda" in r.stderr and not (tmp_path / "data").exists()
 
 
 def test_sweep_without_identity_control_is_refused(tmp_path):

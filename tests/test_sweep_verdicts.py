@@ -9,6 +9,7 @@ so translate_x must be flagged confounded, and on matched starts the initial-sta
 from __future__ import annotations
 
 import pytest
+import torch
 from mlflow.tracking import MlflowClient
 
 from tests.helpers.cli import read_table, run_cli
@@ -66,6 +67,14 @@ def test_billiard_without_gravity(workdir):
     assert c4.data.tags["symsweep.verdict"] == "symmetric"
     assert {"test_accuracy", "ci_low", "ci_high", "p_value", "init_accuracy"} <= set(c4.data.metrics)
     assert len(client.get_metric_history(c4.info.run_id, "val_accuracy")) >= 2
+    # Decisive stopping: a symmetric-looking cell trains through the whole floor, a decided
+    # one stops as soon as its validation accuracy is shown above 0.5 + margin.
+    c3 = next(c for c in children if c.data.tags["symsweep.transform"] == "c3")
+    assert c4.data.tags["symsweep.stop_reason"] in ("patience", "max_steps"), c4.data.tags
+    assert c4.data.metrics["steps_run"] >= 600
+    assert c3.data.tags["symsweep.stop_reason"] == "decided" and c3.data.metrics["steps_run"] < 600
+    assert c3.data.tags["symsweep.device"] == c4.data.tags["symsweep.device"] == (
+        "cuda:0" if torch.cuda.is_available() else "cpu")
     arts = {a.path for a in client.list_artifacts(c4.info.run_id)}
     assert {"config.yaml", "learning_curve.png"} <= arts
     # That a rerun trains nothing is tested on a smaller sweep in tests/test_resume.py.
