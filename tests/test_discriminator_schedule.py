@@ -68,7 +68,7 @@ def test_learned_is_false_without_updates_on_noise():
     rng = np.random.default_rng(4)
     tr, va = _split(rng, 64), _split(rng, 32)
     _, hist = train(tr, va, _cfg(lr=0.0), seed=0)
-    assert math.isfinite(hist.initial_train_loss) and hist.chance_loss == pytest.approx(
+    assert math.isfinite(hist.initial_loss) and hist.chance_loss == pytest.approx(
         -(tr.y.mean() * math.log(tr.y.mean()) + (1 - tr.y.mean()) * math.log(1 - tr.y.mean())).item(), rel=1e-5)
     assert not hist.learned
 
@@ -84,15 +84,15 @@ def test_learned_is_true_on_a_separable_toy_set():
 
 def test_learned_rule_edges():
     assert not History().learned  # no steps at all
-    h = History(train_loss=[0.6928], initial_train_loss=0.75, chance_loss=0.693)
+    h = History(train_loss=[0.6928], initial_loss=0.75, chance_loss=0.693)
     assert not h.learned  # only shrank the initial logits toward the constant guess
     h.train_loss.append(0.6)
     assert h.learned
     # the tolerance is a noise bound: a symmetric cell that fits only noise, 0.005 nats below
     # chance (CartPole's cells), has learned; 0.0005 below does not, nor does the old bar pass it
-    assert History(train_loss=[0.6931 - 0.005], initial_train_loss=0.6996, chance_loss=0.6931).learned
-    assert not History(train_loss=[0.6931 - 0.0005], initial_train_loss=0.6996, chance_loss=0.6931).learned
-    assert not History(train_loss=[0.6931 - 0.005], initial_train_loss=0.6996, chance_loss=0.6931,
+    assert History(train_loss=[0.6931 - 0.005], initial_loss=0.6996, chance_loss=0.6931).learned
+    assert not History(train_loss=[0.6931 - 0.0005], initial_loss=0.6996, chance_loss=0.6931).learned
+    assert not History(train_loss=[0.6931 - 0.005], initial_loss=0.6996, chance_loss=0.6931,
                        learned_tol=0.01).learned
 
 

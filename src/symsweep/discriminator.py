@@ -98,8 +98,9 @@ class History:
     """One entry per evaluation: the step it was taken after, the mean training loss of the
     batches since the previous evaluation, and the validation loss and accuracy.
 
-    ``initial_train_loss`` is the untrained model's loss on the whole train split, and
-    ``chance_loss`` the loss of the best constant guess (the entropy of the train labels).
+    ``initial_loss`` is the untrained model's loss, measured on the validation split (which
+    is scored at step 0 anyway, as the first best model), and ``chance_loss`` the loss of the
+    best constant guess (the entropy of the train labels).
     ``best_step`` is the step of the model returned, and ``stop_reason`` says why training
     ended: ``decided``, ``patience``, ``max_steps`` or ``no_data`` (the constants above).
     """
@@ -109,7 +110,7 @@ class History:
     val_accuracy: list[float] = field(default_factory=list)
     steps: list[int] = field(default_factory=list)
     best_step: int = -1  # 0: no step beat the untrained model on validation loss
-    initial_train_loss: float = math.nan
+    initial_loss: float = math.nan  # the untrained model's, on the validation split
     chance_loss: float = math.nan
     learned_tol: float = LEARNED_TOL
     stop_reason: str = ""
@@ -120,10 +121,19 @@ class History:
         """Did training fit the train split at all?
 
         True when some recorded train loss lies more than ``learned_tol`` nats below the
-        lower of ``initial_train_loss`` and ``chance_loss``: beating the untrained model only
-        by shrinking its initial logits toward a constant guess does not count. A run with no
+        lower of ``initial_loss`` and ``chance_loss``: beating the untrained model only by
+        shrinking its initial logits toward a constant guess does not count. A run with no
         recorded loss (no steps) has not learned. A symmetric verdict from a discriminator
         that has not learned says nothing: it could not even fit its own training data.
+
+        The untrained model is independent of every split, so its loss on the validation
+        split estimates the same thing as its loss on the train split did (until issue 16,
+        a forward pass over the whole train split: a tenth of a 3-epoch run's time, and of a
+        decided cell's). It is the noisier estimate of the two (10% of the data against
+        50%), and a noisier reference can only lower ``min(initial_loss, chance_loss)`` on
+        average, so the bar is, if anything, stricter. In practice the untrained model
+        sits about 0.01 nats above chance (billiard: 0.701-0.704 against 0.693), so the
+        lower of the two is the chance loss.
 
         The tolerance is a noise bound, not a size of fit. A recorded train loss averages
         ``eval_every`` batches (6,400 trajectories at the defaults). For a model that fits
@@ -136,9 +146,9 @@ class History:
         """
         if not self.train_loss:
             return False
-        base = min(self.initial_train_loss, self.chance_loss)
+        base = min(self.initial_loss, self.chance_loss)
         if not math.isfinite(base):
-            base = self.initial_train_loss if math.isfinite(self.initial_train_loss) else self.chance_loss
+            base = self.initial_loss if math.isfinite(self.initial_loss) else self.chance_loss
         return bool(min(self.train_loss) < base - self.learned_tol)
 
 
@@ -311,8 +321,7 @@ def train(
     loss_fn = nn.BCEWithLogitsLoss()
     hist = History(chance_loss=_label_entropy(train_split.y), learned_tol=float(cfg.learned_tol), stop_reason=NO_DATA,
                    device=str(device))
-    hist.initial_train_loss, _ = _loss_correct(model, train_split)
-    best_val, _ = _loss_correct(model, val_split)
+    hist.initial_loss = best_val = _loss_correct(model, val_split)[0]
     best_state, hist.best_step = _snapshot(model), 0
     n, bs = len(train_split), max(1, int(cfg.batch_size))
     max_steps = max(0, int(cfg.max_steps))

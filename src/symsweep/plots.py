@@ -18,8 +18,8 @@ def learning_curve(hist: History, title: str, path: Path) -> Path:
     steps = np.asarray(hist.steps) if len(hist.steps) == len(hist.train_loss) else np.arange(len(hist.train_loss))
     ax[0].plot(steps, hist.train_loss, label="train")
     ax[0].plot(steps, hist.val_loss, label="validation")
-    if np.isfinite(hist.initial_train_loss):
-        ax[0].axhline(hist.initial_train_loss, color="C0", ls=":", lw=0.8, label="train, untrained")
+    if np.isfinite(hist.initial_loss):
+        ax[0].axhline(hist.initial_loss, color="C1", ls=":", lw=0.8, label="validation, untrained")
     ax[0].set(xlabel="gradient step", ylabel="BCE loss")
     ax[0].legend()
     ax[1].plot(steps, hist.val_accuracy, color="C2", marker=".", clip_on=False)

@@ -341,7 +341,7 @@ class CellRun:
             "n_train": result.n_train,
             "best_step": h.best_step,
             "steps_run": h.steps[-1] if h.steps else 0,
-            "initial_train_loss": h.initial_train_loss,
+            "initial_loss": h.initial_loss,
             "learned": float(h.learned),
         }
         metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5),
