@@ -9,11 +9,12 @@ Two numbers, side by side in one run, on the same in-memory random tensors:
     epochs' worth of batches (``min_steps = max_steps``, one validation per epoch's worth of
     steps), ``batch_size=128`` and ``num_threads=--threads``, on :class:`~symsweep.discriminator.Split` objects built with
     ``Split.from_numpy`` from random features and random 0/1 labels. A separate validation
-    split of 10% the size is passed too, because ``train`` evaluates it (and, once, the
-    untrained model on the train split). Only
+    split of 10% the size is passed too, because ``train`` evaluates it (the untrained model
+    once, then once per epoch's worth of steps). Only
     *training* sequence-steps are counted (``n * T * epochs``), but the whole call is
     timed, so model construction, state-dict copies, shuffling, gathering the batches,
     the embedding and head layers, the loss, Adam and validation are all charged to it.
+    Random labels never decide a cell, so decisive stopping never cuts the run short.
 
 (b) **bare GRU** -- a plain ``torch.nn.GRU(8, 32, batch_first=True)`` forward, ``sum()`` of
     its outputs and ``.backward()``, nothing else (no optimiser step), on inputs of shape
@@ -25,6 +26,10 @@ Two numbers, side by side in one run, on the same in-memory random tensors:
 The ratio ``(a) / (b)`` says how much of the GRU's raw speed the real training loop keeps;
 the target is >= 0.85 (the GRU should dominate, the loop around it should cost little).
 
+``--device cuda`` (or ``auto`` on a GPU machine) runs both sides on the GPU: the splits and
+the bare GRU's inputs are put there once, and each timed section ends with
+``torch.cuda.synchronize()``, so queued kernels are charged to the side that queued them.
+
 Why this shape
 --------------
 The machines this runs on are shared and noisy, so the two measurements are interleaved
@@ -35,7 +40,7 @@ median of each is reported. Both use ``torch.set_num_threads(--threads)`` and
 Usage::
 
     python benchmarks/discriminator.py [--n 2500 --T 64 --features 4 --epochs 3 \\
-        --repeats 3 --threads 1]
+        --repeats 3 --threads 1 --device cpu]
 
 The last line printed is exactly ``ratio: 0.xx (target >= 0.85)``.
 """
@@ -52,7 +57,9 @@ import numpy as np
 import torch
 from torch import nn
 
+from symsweep.devices import resolve_device
 from symsweep.discriminator import DiscriminatorConfig, Split, train
+from symsweep.errors import ConfigError
 
 BATCH_SIZE = 128
 EMBED_DIM = 8
@@ -60,12 +67,18 @@ HIDDEN_DIM = 32
 TARGET = 0.85
 
 
-def make_split(rng: np.random.Generator, n: int, T: int, features: int) -> Split:
+def make_split(rng: np.random.Generator, n: int, T: int, features: int, device: torch.device) -> Split:
     """Random features, full-length sequences (so the split keeps all T steps), random labels."""
     x = rng.standard_normal((n, T, features)).astype(np.float32)
     lengths = np.full(n, T, dtype=np.int64)
     y = rng.integers(0, 2, size=n)
-    return Split.from_numpy(x, lengths, y)
+    return Split.from_numpy(x, lengths, y, device)
+
+
+def sync(device: torch.device) -> None:
+    """Wait for the device's queued work, so it is charged to the section that queued it."""
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
 
 
 def time_training(
@@ -82,8 +95,10 @@ def time_training(
         eval_every=per_epoch,
         num_threads=threads,
     )
+    sync(train_split.x.device)
     t0 = time.perf_counter()
     train(train_split, val_split, cfg, seed=seed)
+    sync(train_split.x.device)
     return time.perf_counter() - t0
 
 
@@ -91,12 +106,14 @@ def time_bare_gru(gru: nn.GRU, inputs: torch.Tensor, epochs: int) -> float:
     """Seconds for ``epochs`` passes of forward + backward over ``inputs`` in training batches."""
     n = inputs.shape[0]
     gru.train()
+    sync(inputs.device)
     t0 = time.perf_counter()
     for _ in range(epochs):
         for i in range(0, n, BATCH_SIZE):
             gru.zero_grad(set_to_none=True)
             out, _ = gru(inputs[i : i + BATCH_SIZE])
             out.sum().backward()
+    sync(inputs.device)
     return time.perf_counter() - t0
 
 
@@ -109,7 +126,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3, help="interleaved rounds (default 3)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", default="cpu", help="cpu | cuda | auto (default cpu)")
     args = p.parse_args(argv)
+    try:
+        device = resolve_device(args.device, field="--device")
+    except ConfigError as e:
+        p.error(str(e))
     if min(args.n, args.T, args.features, args.epochs, args.repeats, args.threads) < 1:
         p.error("all sizes must be >= 1")
 
@@ -117,17 +139,18 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
     n_val = max(1, args.n // 10)
-    train_split = make_split(rng, args.n, args.T, args.features)
-    val_split = make_split(rng, n_val, args.T, args.features)
-    bare_inputs = torch.randn(args.n, args.T, EMBED_DIM)
-    gru = nn.GRU(EMBED_DIM, HIDDEN_DIM, batch_first=True)
+    train_split = make_split(rng, args.n, args.T, args.features, device)
+    val_split = make_split(rng, n_val, args.T, args.features, device)
+    bare_inputs = torch.randn(args.n, args.T, EMBED_DIM).to(device)
+    gru = nn.GRU(EMBED_DIM, HIDDEN_DIM, batch_first=True).to(device)
 
     steps = args.n * args.T * args.epochs  # training sequence-steps per measurement
     n_batches = math.ceil(args.n / BATCH_SIZE)
     print(
         f"n={args.n} (val {n_val}) T={args.T} features={args.features} epochs={args.epochs} "
         f"batch={BATCH_SIZE} ({n_batches} batches/epoch) threads={args.threads} "
-        f"repeats={args.repeats} torch={torch.__version__}"
+        f"repeats={args.repeats} torch={torch.__version__} device={device}"
+        + (f" ({torch.cuda.get_device_name(device)})" if device.type == "cuda" else "")
     )
 
     # Untimed warm-up of both paths (first-call allocator / kernel set-up).
