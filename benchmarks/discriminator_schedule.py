@@ -43,7 +43,7 @@ from symsweep.discriminator import (
     History,
     Split,
     Standardiser,
-    _loss_acc,
+    _loss_correct,
     train,
 )
 from symsweep.discriminator_inputs import gru_inputs, padded_features
@@ -72,6 +72,9 @@ GROUPS = {
 #: Step-schedule variants tried while choosing the defaults (fields of DiscriminatorConfig).
 VARIANTS: dict[str, dict] = {
     "new": {},
+    # The step schedule as issue 12 measured it, before decisive stopping (issue 16): every
+    # cell trains to its floor and patience (the "new" column of docs/benchmarks.md's schedule table).
+    "plateau": {"decisive": False},
     "lr1e-3": {"lr": 1e-3},
     "lr1e-2": {"lr": 1e-2},
     "bs32": {"batch_size": 32},
@@ -114,7 +117,7 @@ def old_train(train_split: Split, val_split: Split, seed: int, max_epochs: int =
             loss.backward()
             opt.step()
             total += loss.item() * len(idx)
-        val_loss, _ = _loss_acc(model, val_split)
+        val_loss, _ = _loss_correct(model, val_split)
         hist.train_loss.append(total / n)
         hist.steps.append((epoch + 1) * math.ceil(n / batch_size))
         if val_loss < best_val - 1e-4:
@@ -156,7 +159,8 @@ def run(variant: str, splits, base: DiscriminatorConfig, seed: int) -> tuple[flo
     else:
         model, hist = train(train_split, val_split, cfg, seed)
     wall = time.perf_counter() - t0
-    _, acc = _loss_acc(model, test_split)
+    _, correct = _loss_correct(model, test_split)
+    acc = correct / len(test_split)
     return acc, wall, hist.best_step, hist.steps[-1] if hist.steps else 0
 
 

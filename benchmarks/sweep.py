@@ -3,7 +3,7 @@
 What each side does
 -------------------
 (a) **symsweep**: ``python -m symsweep +experiment=quick -m`` in a fresh directory with its
-    own MLflow sqlite store, timed from the command's start to its exit. That is everything
+    own MLflow sqlite store, timed from the command's start to its exit (a subprocess). That is everything
     the README's table needs: the billiard rollout (5,000 trajectories), the nine labelled
     datasets, per cell the GRU and the gradient-boosted trees with every statistic, the
     initial-state control (a GRU on all fields and one per field), the planted-violation
@@ -11,8 +11,11 @@ What each side does
     confounded translation, MLflow logging of every run and artifact, and the report.
 
 (b) **the naive peer**, written here: what a user reproducing the paper's test would write.
-    For each of the same labelled datasets (the nine files symsweep wrote, and the matched
-    subset of translate_x it re-ran; read with symsweep's reader, the same fed features), it
+    For each of the same labelled datasets (the nine files symsweep writes, made beforehand
+    in a directory of its own by symsweep's rollout and transform stages, untimed, and the
+    matched subset of translate_x that symsweep re-runs; read with symsweep's reader, the
+    same fed features; the benchmark checks that the file names, which are content hashes,
+    are the ones symsweep wrote), it
     standardises on the train split, then trains the paper's model, Linear(n -> 8),
     GRU(8 -> 32), max-pool over time, Linear(32 -> 1), with Adam (lr 3e-3) and BCE through a
     ``torch.utils.data.DataLoader`` (batch 128, shuffled), for a fixed number of epochs, with
@@ -31,13 +34,16 @@ matches an asymmetric naive verdict: the naive loop has no initial-state control
 difference without knowing that it lies in the starts.
 
 Both sides get the same cores: ``--jobs`` joblib jobs for symsweep (one torch thread each)
-and ``--jobs`` torch threads for the naive loop. The ratio is symsweep's wall time over the
-naive peer's; the target is <= 0.5 on the 2-core machine this was written on.
+and ``--jobs`` torch threads for the naive loop. With ``--jobs 1`` on a machine with two or
+more cores the two sides run at the same time, one core each, so that a shared machine's
+load falls on both alike; otherwise one after the other. The ratio is symsweep's wall time
+over the naive peer's; the issue's target is <= 0.5 on the 2-core machine this was written
+on.
 
 Usage::
 
-    python benchmarks/sweep.py [--epochs 100] [--jobs 1] [--workdir DIR]
-    python benchmarks/sweep.py --search 10,20,40,60,80,100,120 --workdir DIR --reuse   # pick --epochs
+    python benchmarks/sweep.py [--epochs 16] [--jobs 1] [--workdir DIR]
+    python benchmarks/sweep.py --search 12,14,16,18,20,25,30 --workdir DIR --reuse   # pick --epochs
 
 The last line printed is ``ratio: 0.xx (target <= 0.5)``. It reports; it does not gate.
 """
@@ -51,6 +57,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -66,16 +73,19 @@ sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 from symsweep.discriminator_inputs import padded_features  # noqa: E402
 from symsweep.labelled import TEST, TRAIN, Labelled  # noqa: E402
 from symsweep.stages.matching import matched_subset  # noqa: E402
-from symsweep.stages.transform import read_labelled  # noqa: E402
+from symsweep.stages.rollout import ensure_trajectories  # noqa: E402
+from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E402
 from symsweep.systems import resolve_cell  # noqa: E402
 from symsweep.verdict import ASYMMETRIC, CONFOUNDED, decide  # noqa: E402
 from tests.helpers.config import compose_config  # noqa: E402
 
 TRANSFORMS = ("identity", "c2", "c3", "c4", "c8", "rotate", "reflect_x", "reflect_y", "translate_x")
 MATCHED = "translate_x@matched"
-#: The smallest count of the search grid 10, 20, 40, 60, 80, 100, 120 at which every naive
-#: verdict matches symsweep's (docs/benchmarks.md#sweep-benchmark, the --search command above).
-EPOCHS = 100
+#: The smallest count of the search grids (5, 10, 20, .. 120, then 12, 14, .. 30) at which every
+#: naive verdict matches symsweep's: the strongest fair peer (docs/benchmarks.md#sweep-benchmark).
+#: Its verdicts match from 16 to 80 epochs; below, and from 100 on, the matched translation
+#: reads chance (too few steps; then overfitting with nothing to stop it).
+EPOCHS = 16
 BATCH, LR, TARGET = 128, 3e-3, 0.5
 
 
@@ -102,11 +112,24 @@ class Dataset:
     data: Labelled
 
 
-def load(name: str, workdir: Path) -> Dataset:
-    """The labelled dataset symsweep tested for ``name``, read from ``workdir``."""
-    transform = name.removesuffix("@matched")
-    spec = resolve_cell(compose_config("+experiment=quick", f"transform={transform}",
-                                       f"paths.data={workdir / 'data'}"))
+def labels_spec(name: str, data_dir: Path):
+    """The cell's resolved spec, with its data under ``data_dir``."""
+    return resolve_cell(compose_config("+experiment=quick", f"transform={name.removesuffix('@matched')}",
+                                       f"paths.data={data_dir}"))
+
+
+def prepare(data_dir: Path) -> list[str]:
+    """The nine labelled files, made with symsweep's own stages (untimed); their names."""
+    names = []
+    for t in TRANSFORMS:
+        spec = labels_spec(t, data_dir)
+        names.append(ensure_labelled(spec.labels, ensure_trajectories(spec.source), spec.source.key).name)
+    return names
+
+
+def load(name: str, data_dir: Path) -> Dataset:
+    """The labelled dataset symsweep tests for ``name``, read from ``data_dir``."""
+    spec = labels_spec(name, data_dir)
     schema = spec.labels.schema
     data = read_labelled(spec.labels.path, schema)
     if name.endswith("@matched"):
@@ -150,18 +173,31 @@ def naive_run(ds: Dataset, epochs: list[int], seed: int, margin: float, alpha: f
     return out
 
 
-def run_symsweep(workdir: Path, jobs: int) -> float:
-    """Seconds for the quick sweep from a fresh directory (raises if it fails)."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
-    env.pop("MLFLOW_TRACKING_URI", None)
-    cmd = [sys.executable, "-m", "symsweep", "+experiment=quick", f"hydra.launcher.n_jobs={jobs}",
-           f"data.rollout_workers={jobs}", f"mlflow.tracking_uri=sqlite:///{workdir / 'mlflow.db'}", "-m"]
-    t0 = time.perf_counter()
-    r = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
-    seconds = time.perf_counter() - t0
-    if r.returncode != 0:
-        raise SystemExit(f"the symsweep sweep failed ({r.returncode}):\n{r.stderr[-3000:]}")
-    return seconds
+class Symsweep:
+    """The quick sweep from a fresh directory, in a subprocess, timed to its own exit."""
+
+    def __init__(self, workdir: Path, jobs: int) -> None:
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
+        env.pop("MLFLOW_TRACKING_URI", None)
+        cmd = [sys.executable, "-m", "symsweep", "+experiment=quick", f"hydra.launcher.n_jobs={jobs}",
+               f"data.rollout_workers={jobs}", f"mlflow.tracking_uri=sqlite:///{workdir / 'mlflow.db'}", "-m"]
+        self.log = open(workdir / "symsweep.log", "w")  # noqa: SIM115 (closed in wait)
+        self.t0 = time.perf_counter()
+        self.proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=self.log, stderr=subprocess.STDOUT)
+        self.seconds = math.nan
+        self.watcher = threading.Thread(target=self._watch)
+        self.watcher.start()
+
+    def _watch(self) -> None:
+        self.proc.wait()
+        self.seconds = time.perf_counter() - self.t0
+
+    def wait(self) -> float:
+        self.watcher.join()
+        self.log.close()
+        if self.proc.returncode != 0:
+            raise SystemExit(f"the symsweep sweep failed ({self.proc.returncode}); see {self.log.name}")
+        return self.seconds
 
 
 def symsweep_rows(workdir: Path) -> dict[str, tuple[float, str]]:
@@ -191,19 +227,33 @@ def main(argv: list[str] | None = None) -> int:
     workdir.mkdir(parents=True, exist_ok=True)
     print(f"workdir {workdir}, jobs {args.jobs}, torch {torch.__version__}, {os.cpu_count()} CPUs")
 
-    symsweep_s = math.nan
-    if not args.reuse:
-        symsweep_s = run_symsweep(workdir, args.jobs)
-        print(f"symsweep: {symsweep_s:.1f} s (python -m symsweep +experiment=quick -m, fresh directory)")
-    theirs = symsweep_rows(workdir)
     cfg = compose_config("+experiment=quick")
     rule = (float(cfg.verdict.margin), float(cfg.verdict.alpha), float(cfg.verdict.confidence))
     grid = sorted({int(e) for e in args.search.split(",")}) if args.search else [args.epochs]
+    symsweep_s, data_dir, sweep = math.nan, workdir / "data", None
+    if not args.reuse:
+        data_dir = workdir / "naive-data"
+        made = prepare(data_dir)
+        (workdir / "sweep").mkdir(exist_ok=True)
+        sweep = Symsweep(workdir / "sweep", args.jobs)
+        side_by_side = args.jobs == 1 and (os.cpu_count() or 1) >= 2
+        print(f"symsweep started ({'side by side with the naive peer' if side_by_side else 'alone, first'})", flush=True)
+        if not side_by_side:
+            symsweep_s = sweep.wait()
 
     torch.set_num_threads(args.jobs)
     t0 = time.perf_counter()
-    naive = {name: naive_run(load(name, workdir), grid, args.seed, *rule) for name in (*TRANSFORMS, MATCHED)}
+    naive = {name: naive_run(load(name, data_dir), grid, args.seed, *rule) for name in (*TRANSFORMS, MATCHED)}
     naive_s = time.perf_counter() - t0
+
+    if sweep is not None:
+        symsweep_s = sweep.wait()
+        print(f"symsweep: {symsweep_s:.1f} s (python -m symsweep +experiment=quick -m, fresh directory)")
+        theirs_files = sorted(p.name for p in (workdir / "sweep" / "data" / "labelled").rglob("*.parquet"))
+        if sorted(made) != theirs_files:
+            raise SystemExit(f"the naive peer's labelled files differ from symsweep's: {sorted(made)} vs {theirs_files}")
+        print("same labelled files as symsweep's (content-hashed names): yes")
+    theirs = symsweep_rows(workdir / "sweep" if sweep is not None else workdir)
 
     if args.search:
         print("naive verdicts by epoch count (symsweep's in the first column; * differs):")
