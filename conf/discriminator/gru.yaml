@@ -31,9 +31,10 @@ drop_static: false        # drop features constant within every trajectory
 # decisive_alpha / (max_steps / eval_every): Bonferroni over every look the budget allows, so
 # the chance that any look stops on a model no better than 0.5 + margin is at most
 # decisive_alpha. The test split is never looked at, so its p-values stay exact. The quick
-# sweep's verdicts are unchanged with it; its decided cells stop at step 100-250 instead of
-# 1,000-1,400 (docs/benchmarks.md#decisive-stopping). The GRU accuracy of a decided cell is then
-# the accuracy at which it was decided, not its plateau; decisive: false gives the plateau.
+# sweep's verdicts are unchanged with it, its symmetric cells identical; its decided cells stop
+# at step 50-450 instead of 900-2,000 (docs/benchmarks.md#decisive-stopping). The GRU accuracy
+# of a decided cell is then the one at which it was decided (c3: 66.3%), not its plateau
+# (94.0%); decisive: false trains to the plateau.
 decisive: true
 decisive_margin: ${verdict.margin}
 decisive_alpha: 0.01
