@@ -183,7 +183,13 @@ def test_splits_live_on_the_device_they_are_built_for_and_training_follows_them(
     assert {s.x.device.type, s.mask.device.type, s.y.device.type} == {device.type}
     assert s.padded == (not bool((lengths == lengths.max()).all()))
     full = Split.from_numpy(x, np.full(30, 8), y, device)
-    assert not full.padded and full.batch_mask is None
+    assert not full.padded
+    # a padded split's logits are those of each trajectory alone (the mask is applied), and an
+    # unpadded one's need no mask at all
+    model = GRUDiscriminator(3)
+    one = [predict_logits(model, Split.from_numpy(x[i : i + 1, : lengths[i]], lengths[i : i + 1], y[i : i + 1], device))
+           for i in range(5)]
+    torch.testing.assert_close(predict_logits(model, Split.from_numpy(x[:5], lengths[:5], y[:5], device)), torch.cat(one))
     model, hist = train(s, Split.from_numpy(x, lengths, y, device), _cfg(max_steps=20), seed=0)
     assert next(model.parameters()).device.type == device.type and hist.device.startswith(device.type)
     with pytest.raises(ValueError, match="move both"):

@@ -130,10 +130,12 @@ class History:
         split estimates the same thing as its loss on the train split did (until issue 16,
         a forward pass over the whole train split: a tenth of a 3-epoch run's time, and of a
         decided cell's). It is the noisier estimate of the two (10% of the data against
-        50%), and a noisier reference can only lower ``min(initial_loss, chance_loss)`` on
-        average, so the bar is, if anything, stricter. In practice the untrained model
-        sits about 0.01 nats above chance (billiard: 0.701-0.704 against 0.693), so the
-        lower of the two is the chance loss.
+        50%), and a noisier reference lowers ``min(initial_loss, chance_loss)`` on average,
+        so the bar is stricter on average. It is looser only where the untrained model
+        happens to beat chance on the train split and not on validation: a fluctuation of
+        about s0/(2 sqrt(n_train)), 0.003 nats for the quick sweep's 2,500 training
+        trajectories, against the 0.01 nats by which the untrained model sits above chance
+        there (0.701-0.704 against 0.693). In practice the lower of the two is the chance loss.
 
         The tolerance is a noise bound, not a size of fit. A recorded train loss averages
         ``eval_every`` batches (6,400 trajectories at the defaults). For a model that fits
@@ -209,11 +211,6 @@ class Split:
         mask = np.arange(T)[None, :] < lengths[:, None]
         tensors = (np.ascontiguousarray(x[:, :T]), mask, y.astype(np.float32))
         return cls(*(torch.from_numpy(a).to(device) for a in tensors), padded=not bool(mask.all()))
-
-    @property
-    def batch_mask(self) -> torch.Tensor | None:
-        """The mask as the model wants it: None when no trajectory is padded."""
-        return self.mask if self.padded else None
 
     def __len__(self) -> int:
         return self.y.shape[0]
