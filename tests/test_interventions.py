@@ -258,8 +258,6 @@ def test_interventional_class_one_is_new_episodes_from_the_transformed_starts():
 
 
 def test_a_pusher_translation_reports_every_restarted_start_as_altered():
-    from symsweep.envs.pusher import PusherSim  # noqa: F401  (pybullet)
-
     cfg = compose_config("env=pusher", "policy=random_pusher")
     sys_ = system(cfg.env, cfg.policy)
     trajs = rollout(sys_, 12, 0, batch=64, workers=1, metrics=False).trajs
@@ -310,7 +308,7 @@ def test_the_report_shows_the_modes_side_by_side_and_the_csv_has_a_test_column()
     header = to_csv(rows).splitlines()[0].split(",")
     assert header[:10] == ["env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict",
                            "n_test", "test"]
-    assert "| rl |" in to_markdown(rows[:1]).replace(" rl |", " rl |")  # one mode: the plain policy column
+    assert "| transform | rl |" in to_markdown(rows[:1])  # one mode: the plain policy column
 
 
 # ---------------------------------------------------------------------- end to end

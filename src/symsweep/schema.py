@@ -113,6 +113,12 @@ class Schema:
         return tuple(f for f in self.fields if f.feed or f.name == self.frame.anchor)
 
     @property
+    def anchor_columns(self) -> list[str]:
+        """The columns of the translation anchor (whose start wrapped translations keep in
+        bounds), or none when the frame has no anchor."""
+        return list(self.field(self.frame.anchor).columns) if self.frame.anchor else []
+
+    @property
     def fed_columns(self) -> list[str]:
         return [c for f in self.fed_fields for c in f.columns]
 

@@ -74,25 +74,16 @@ def intervene(trajs: Trajectories, schema: Schema, transform: Transform, seed: i
     one = label == 1
     g_actions = _held(moved, action_cols, trajs, spec.stride) if spec.mode == REPLAY else None
     restarted, parts = _simulate(sim, spec, Starts(g_start[one], *(_pick(g_actions, one))), seed, "g-start")
-    fed = schema.fed_columns
-    pieces: dict[int, dict[str, np.ndarray]] = {}
-    for i, traj in zip(np.flatnonzero(one), _split_rows(restarted, fed), strict=True):
-        pieces[i] = traj
     zero = ~one
     if spec.mode == REPLAY:
         own = np.stack([trajs.columns[c][first] for c in state_cols], axis=-1).astype(np.float64)
         actions = _held(trajs.columns, action_cols, trajs, spec.stride)
         rerun, _ = _simulate(sim, spec, Starts(own[zero], *(_pick(actions, zero))), seed, "own-start")
-        rerun_moved = transform.apply({c: rerun.columns[c] for c in schema.columns}, R[zero], b[zero],
-                                      rerun.row_traj, schema.acted_fields)
-        rerun = Trajectories(rerun.traj_id, rerun.t, rerun_moved)
-        for i, traj in zip(np.flatnonzero(zero), _split_rows(rerun, fed), strict=True):
-            pieces[i] = traj
+        kept = Trajectories(rerun.traj_id, rerun.t, transform.apply(
+            {c: rerun.columns[c] for c in schema.columns}, R[zero], b[zero], rerun.row_traj, schema.acted_fields))
     else:
-        source = Trajectories(trajs.traj_id, trajs.t, {c: moved[c] for c in fed})
-        for i, traj in zip(np.flatnonzero(zero), _split_rows(source.select(zero), fed), strict=True):
-            pieces[i] = traj
-    out = _join([pieces[i] for i in range(trajs.n_traj)], fed)
+        kept = Trajectories(trajs.traj_id, trajs.t, {c: moved[c] for c in schema.fed_columns}).select(zero)
+    out = _interleave({0: kept, 1: restarted}, label, schema.fed_columns)
     out.meta = dict(trajs.meta)
     n = int(one.sum())
     report = StartReport(
@@ -105,8 +96,7 @@ def intervene(trajs: Trajectories, schema: Schema, transform: Transform, seed: i
 
 def _elements(trajs: Trajectories, schema: Schema, transform: Transform, seed: int, mode: str) -> tuple[np.ndarray, ...]:
     """One element per trajectory, whichever class it lands in (its own stream per mode)."""
-    anchor_cols = list(schema.field(schema.frame.anchor).columns) if schema.frame.anchor else []
-    anchor0 = trajs.initial(anchor_cols).astype(np.float64) if anchor_cols else None
+    anchor0 = trajs.initial(schema.anchor_columns).astype(np.float64) if schema.anchor_columns else None
     return transform.sample(trajs.n_traj, rng_for(seed, "transform", transform.spec, mode), anchor0)
 
 
@@ -144,18 +134,22 @@ def _simulate(sim, spec: InterventionSpec, starts: Starts, seed: int, stream: st
     return assemble(parts, sim.state_columns + sim.action_columns, sim.dt, spec.stride).trajs, parts
 
 
-def _split_rows(trajs: Trajectories, names: list[str]) -> list[dict[str, np.ndarray]]:
-    """Each trajectory's rows of ``names`` (and ``t``), in trajectory order."""
-    if not trajs.columns:
-        return []
-    off = trajs.offsets
-    return [{"t": trajs.t[a:z], **{c: trajs.columns[c][a:z] for c in names}} for a, z in zip(off[:-1], off[1:], strict=True)]
-
-
-def _join(pieces: list[dict[str, np.ndarray]], names: list[str]) -> Trajectories:
-    lengths = np.array([len(p["t"]) for p in pieces], dtype=np.int64)
+def _interleave(by_label: dict[int, Trajectories], label: np.ndarray, names: list[str]) -> Trajectories:
+    """One trajectory set in source order: trajectory i is the next one of ``by_label[label[i]]``
+    (each class's trajectories are in source order already). Rows move by one gather."""
+    classes = [k for k in by_label if (label == k).any()]
+    lengths = np.zeros(len(label), dtype=np.int64)
+    starts = np.zeros(len(label), dtype=np.int64)
+    base = 0
+    for k in classes:
+        t = by_label[k]
+        lengths[label == k] = t.lengths
+        starts[label == k] = t.offsets[:-1] + base
+        base += t.n_rows
+    rows = np.repeat(starts, lengths) + (np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths))
+    stacked = {c: np.concatenate([by_label[k].columns[c] for k in classes]) for c in names}
     return Trajectories(
-        traj_id=np.repeat(np.arange(len(pieces), dtype=np.int64), lengths),
-        t=np.concatenate([p["t"] for p in pieces]).astype(np.float32),
-        columns={c: np.concatenate([p[c] for p in pieces]).astype(np.float32) for c in names},
+        traj_id=np.repeat(np.arange(len(label), dtype=np.int64), lengths),
+        t=np.concatenate([by_label[k].t for k in classes])[rows].astype(np.float32),
+        columns={c: v[rows].astype(np.float32) for c, v in stacked.items()},
     )

@@ -42,7 +42,7 @@ def label_and_transform(
         raise DataError(f"only {trajs.n_traj} trajectories; a two-sample test needs at least 6 (2 per split)")
     split, label = split_and_label(trajs.n_traj, fractions, seed, transform.spec)
     keep = schema.fed_columns
-    anchor_cols = list(schema.field(schema.frame.anchor).columns) if schema.frame.anchor else []
+    anchor_cols = schema.anchor_columns
     cols = {c: trajs.columns[c].astype(np.float32, copy=True) for c in dict.fromkeys(keep + anchor_cols)}
     chosen = label == 1
     if not transform.is_identity and chosen.any():
