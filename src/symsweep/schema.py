@@ -162,27 +162,29 @@ class Schema:
         b: np.ndarray,
         row_traj: np.ndarray,
         fields: tuple[Field, ...] | None = None,
+        dtype: type = np.float32,
     ) -> dict[str, np.ndarray]:
         """Act with per-trajectory elements ``(R[n], b[n])`` on flat per-row columns.
 
         ``row_traj`` maps each row to its trajectory, so one vectorised pass transforms every
         row with its own trajectory's element. Columns outside the schema (or outside
-        ``fields``, when given) pass through.
+        ``fields``, when given) pass through. Results are float32, the trajectory files'
+        precision, unless ``dtype`` asks for more (the canonical forms compare to 1e-9).
         """
         out = dict(columns)
         Rr = R[row_traj]  # (rows, d, d)
         br = b[row_traj]
         det = np.linalg.det(R)[row_traj]
         for f in self.fields if fields is None else fields:
-            out.update(self._apply_field(f, columns, Rr, br, det))
+            out.update(self._apply_field(f, columns, Rr, br, det, dtype))
         return out
 
-    def _apply_field(self, f: Field, cols: Mapping[str, np.ndarray], Rr, br, det) -> dict:
+    def _apply_field(self, f: Field, cols: Mapping[str, np.ndarray], Rr, br, det, dtype: type = np.float32) -> dict:
         def stack(names):
             return np.stack([np.asarray(cols[c], dtype=np.float64) for c in names], axis=-1)
 
         def unstack(arr):
-            return {c: arr[..., i].astype(np.float32) for i, c in enumerate(f.columns)}
+            return {c: arr[..., i].astype(dtype) for i, c in enumerate(f.columns)}
 
         if f.kind in ("scalar", "discrete"):
             return {}  # discrete values are permuted per token, by Transform.apply
@@ -201,13 +203,13 @@ class Schema:
             # u = c e1 + s e2; u' = R u; read u' back in the same plane basis.
             c2 = Rr[:, e1, e1] * c + Rr[:, e1, e2] * s
             s2 = Rr[:, e2, e1] * c + Rr[:, e2, e2] * s
-            return self._store_angle(f, c2, s2)
+            return self._store_angle(f, c2, s2, dtype)
         # relative_angle, angular_rate: only the orientation of the plane matters.
         sign = self._plane_orientation(f, Rr, det)
         if f.kind == "angular_rate":
-            return {f.columns[0]: (sign * np.asarray(cols[f.columns[0]], np.float64)).astype(np.float32)}
+            return {f.columns[0]: (sign * np.asarray(cols[f.columns[0]], np.float64)).astype(dtype)}
         c, s = self._cos_sin(f, cols)
-        return self._store_angle(f, c, sign * s)
+        return self._store_angle(f, c, sign * s, dtype)
 
     def _plane(self, f: Field) -> tuple[int, int]:
         if self.frame.dim == 2:
@@ -234,10 +236,10 @@ class Schema:
         return np.cos(theta), np.sin(theta)
 
     @staticmethod
-    def _store_angle(f: Field, c: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
+    def _store_angle(f: Field, c: np.ndarray, s: np.ndarray, dtype: type = np.float32) -> dict[str, np.ndarray]:
         if f.encoding == "cossin":
-            return {f.columns[0]: c.astype(np.float32), f.columns[1]: s.astype(np.float32)}
-        return {f.columns[0]: wrap_angle(np.arctan2(s, c)).astype(np.float32)}
+            return {f.columns[0]: c.astype(dtype), f.columns[1]: s.astype(dtype)}
+        return {f.columns[0]: wrap_angle(np.arctan2(s, c)).astype(dtype)}
 
     def check_values(self, columns: Mapping[str, np.ndarray], where: str, atol: float = 1e-3) -> None:
         """Data checks a schema implies: a (cos, sin) pair must lie on the unit circle."""
