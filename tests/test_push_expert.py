@@ -11,6 +11,7 @@ import pytest
 import torch
 
 from symsweep.envs.pusher import STATE_COLUMNS, PusherSim
+from symsweep.errors import ConfigError
 from symsweep.policies.extractors import PusherFeatures
 from symsweep.policies.push_expert import PushExpert
 from symsweep.policies.random import GaussianPolicy
@@ -112,5 +113,7 @@ def test_c4_canonical_features_are_invariant_under_quarter_turns_only(expert_run
         assert same.float().mean() > 0.999, name
     for g in (D4["reflect_x"], rot(np.pi / 4)):
         assert not torch.isclose(feats(g_obs(g, states)), base, atol=1e-3).all(dim=1).any()
-    with pytest.raises(ValueError, match="canonical"):
+    with pytest.raises(ConfigError, match=r"canonical='d4'.*generators\[0\] \('d4'\)"):
         PusherFeatures(Box(-np.inf, np.inf, shape=(len(STATE_COLUMNS),)), canonical="d4")
+    with pytest.raises(ConfigError, match="generates D4, whose mirrors flip the torques"):
+        PusherFeatures(Box(-np.inf, np.inf, shape=(len(STATE_COLUMNS),)), canonical="c4,reflect_x")
