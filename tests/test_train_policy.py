@@ -103,7 +103,7 @@ def test_policy_file_and_its_statistics_are_inputs_of_the_cell(tmp_path):
     from symsweep.systems import input_files
 
     cfg = _cfg("env=uav_wind", "policy=rl_uav", f"paths.data={tmp_path}")
-    assert [p.name for p in input_files(cfg)] == ["uav_rl.zip", "uav_rl.vecnormalize.pkl"]
+    assert [p.name for p in input_files(cfg)] == ["uav_rl.zip", "uav_rl.vecnormalize.pkl", "uav_rl.canonical.yaml"]
 
 
 def test_unknown_algorithm_and_missing_recipe_are_clear_errors(tmp_path):

@@ -43,8 +43,11 @@ train:
       net_arch: [256, 256]
       features_extractor_class: symsweep.policies.extractors.PusherFeatures
       # Build in the quarter-turn symmetry the random-policy sweep finds in the physics: the
-      # state is turned into q1's canonical sector first, so the policy is exactly C4-invariant.
-      # Reflections are left to training, so whether they survive stays a finding.
+      # general canonical rule (symsweep.canonical, docs/canonical.md) turns the state into
+      # q1's canonical sector first, so the policy is exactly C4-invariant. `canonical` names
+      # the group's generators (comma-separated) on the pusher's schema; c4 keeps this recipe,
+      # and the policies trained from it, as they were. Reflections are left to training, so
+      # whether they survive stays a finding.
       features_extractor_kwargs: {canonical: c4}
   num_threads: 1
   log_every: 100000

@@ -199,3 +199,4 @@ class TrainSpec:
     pretrain: PretrainSpec | None
     out: Path  # the policy's .zip
     key: str  # a hash of the recipe and the simulator: an unchanged recipe is not retrained
+    canonical: Path | None = None  # a group file: train in its canonical frame (docs/canonical.md)

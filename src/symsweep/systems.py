@@ -29,7 +29,7 @@ from symsweep.envs.gymnasium_sim import GymnasiumSim
 from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.errors import DataError, SchemaError, SymsweepError
 from symsweep.policies.base import Policy
-from symsweep.policies.sb3 import normalizer_path
+from symsweep.policies.sb3 import canonical_path, normalizer_path
 from symsweep.schema import Schema
 from symsweep.schema_parse import parse_schema
 from symsweep.seeding import content_hash, file_hash
@@ -194,7 +194,7 @@ def input_files(cfg: DictConfig) -> list[Path]:
         files += dataset_files(cfg.env)
     agent = cfg.policy.get("agent")
     if agent is not None and agent.get("path"):
-        files += [Path(agent.path), normalizer_path(agent.path)]
+        files += [Path(agent.path), normalizer_path(agent.path), canonical_path(agent.path)]
     return files
 
 

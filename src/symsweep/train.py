@@ -20,10 +20,10 @@ from omegaconf import DictConfig
 from symsweep.cli import run
 from symsweep.containers import plain
 from symsweep.errors import SchemaError
-from symsweep.seeding import content_hash
+from symsweep.seeding import content_hash, file_hash
 from symsweep.spec import PretrainSpec, TrainSpec
 from symsweep.stages.train_policy import policy_files, train_policy
-from symsweep.sweep import hydra_context
+from symsweep.sweep import config_dir, hydra_context
 from symsweep.systems import build_policy, build_sim
 
 log = logging.getLogger(__name__)
@@ -32,7 +32,22 @@ log = logging.getLogger(__name__)
 def recipe_key(cfg: DictConfig) -> str:
     """A hash of the simulator and the recipe, less what does not change the policy."""
     ignored = ("force", "log_every", "num_threads")
-    return content_hash({"env": plain(cfg.env.sim), "train": {k: v for k, v in plain(cfg.train).items() if k not in ignored}})
+    key: dict = {"env": plain(cfg.env.sim), "train": {k: v for k, v in plain(cfg.train).items() if k not in ignored}}
+    path = group_path(cfg.train)
+    if path is not None:  # the group file's content, not only its name, decides the policy
+        key["canonical_sha"] = file_hash(path) if path.is_file() else None
+    return content_hash(key)
+
+
+def group_path(tc: DictConfig) -> Path | None:
+    """The group file ``train.canonical`` names: a name from conf/groups/ (``uav_o2``), or a
+    path to any group.yaml (``outputs/<experiment>/<env>/<policy>/group.yaml``)."""
+    name = tc.get("canonical")
+    if not name:
+        return None
+    if "/" not in str(name) and not str(name).endswith((".yaml", ".yml")):
+        return config_dir() / "groups" / f"{name}.yaml"
+    return Path(name)
 
 
 def resolve_training(cfg: DictConfig) -> TrainSpec:
@@ -41,6 +56,14 @@ def resolve_training(cfg: DictConfig) -> TrainSpec:
         raise SchemaError("no training recipe selected; pick one with +train=<name> (see conf/train/)")
     tc = cfg.train
     pc = tc.get("pretrain")
+    canonical = group_path(tc)
+    if canonical is not None:
+        from symsweep.canonical.groupfile import load
+
+        load(canonical)  # a bad group file fails here, before any simulator starts
+        if pc is not None:
+            raise SchemaError("train.canonical with train.pretrain: cloning a demonstrator into a canonical frame is "
+                              "not supported; drop one of them")
     pretrain = None if pc is None else PretrainSpec(
         make_expert=partial(build_policy, plain(pc.expert)),
         episodes=int(pc.episodes),
@@ -69,6 +92,7 @@ def resolve_training(cfg: DictConfig) -> TrainSpec:
         pretrain=pretrain,
         out=Path(cfg.paths.data) / "policies" / f"{tc.name}.zip",
         key=recipe_key(cfg),
+        canonical=canonical,
     )
 
 

@@ -4,6 +4,11 @@ A policy trained on normalised observations (``stages/train_policy``) has SB3's
 ``VecNormalize`` statistics beside it, as ``<name>.vecnormalize.pkl``; they are loaded with
 ``VecNormalize.load`` and applied to every batch, as RL Zoo does at evaluation.
 
+A policy trained in a canonical frame (``train.canonical``, docs/canonical.md) has its group
+file beside it, as ``<name>.canonical.yaml``: each batch is then brought to canonical form
+before normalisation, and the actions are mapped back to the env's frame, exactly as the
+training env's :class:`~symsweep.canonical.wrappers.CanonicalVecEnv` did.
+
 Stochastic SB3 policies sample with torch's global generator, so before every batch the
 policy reseeds torch from the rollout's own rng: the same seed gives the same actions.
 The file's content hash is part of the rollout and cell keys (``systems.input_fingerprint``),
@@ -70,6 +75,12 @@ def normalizer_path(path: str | Path) -> Path:
     return stem.with_name(stem.name + ".vecnormalize.pkl")
 
 
+def canonical_path(path: str | Path) -> Path:
+    """Where the group file of a policy trained in a canonical frame lives, if it has one."""
+    stem = Path(path).with_suffix("")
+    return stem.with_name(stem.name + ".canonical.yaml")
+
+
 class SB3Policy(Policy):
     def __init__(self, sim: BatchedSim, path: str, algo: str = "auto", deterministic: bool = False) -> None:
         super().__init__(sim)
@@ -81,6 +92,16 @@ class SB3Policy(Policy):
         if got != want:
             raise DataError(f"{self.path}: the policy expects observations of size {got}, the env gives {want}")
         self.normalizer = self._load_normalizer(normalizer_path(self.path))
+        self.canon = self._load_canonical(canonical_path(self.path))
+
+    def _load_canonical(self, path: Path):
+        if not path.is_file():
+            return None
+        from symsweep.canonical.groupfile import load  # lazy, as in load_model
+        from symsweep.canonical.rule import Canonicaliser
+
+        log.info("%s acts in the canonical frame of %s", self.path, path)
+        return Canonicaliser(load(path), self.sim.state_columns, self.sim.action_columns)
 
     def _load_normalizer(self, path: Path):
         if not path.is_file():
@@ -99,8 +120,15 @@ class SB3Policy(Policy):
     def act(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         torch.manual_seed(int(rng.integers(0, 2**31 - 1)))
         shape = (obs.shape[0], *self.model.observation_space.shape)
+        G = None
+        if self.canon is not None:
+            obs, G = self.canon.canonicalise(obs)
         x = obs.reshape(shape).astype(np.float32)
         if self.normalizer is not None:
             x = self.normalizer.normalize_obs(x)
         action, _ = self.model.predict(x, deterministic=self.deterministic)
-        return np.asarray(action, dtype=np.float64).reshape(obs.shape[0], -1)
+        action = np.asarray(action, dtype=np.float64).reshape(obs.shape[0], -1)
+        if G is not None:
+            space = self.model.action_space
+            action = self.canon.to_env(G, action, space.low, space.high)
+        return action

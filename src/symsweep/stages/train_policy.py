@@ -9,8 +9,15 @@ saved beside the policy as ``<name>.vecnormalize.pkl`` (the RL Zoo convention), 
 A recipe (``conf/train/<name>.yaml``) fixes the algorithm, its hyperparameters and the budget;
 it carries its own ``seed`` (a sweep's seed repeats the discriminator, not the policy), and
 its hash is written to ``<name>.json`` with the training record, so a rerun with an unchanged
-recipe is a no-op and a changed one retrains. The budget has two limits: ``total_timesteps``,
-and ``max_minutes`` of wall time, whichever comes first.
+recipe is a no-op and a changed one retrains. The budget is ``total_timesteps``; ``max_minutes``
+of wall time is a safety cap, and when it fires the policy depends on how busy the machine was,
+so it is logged as a warning and recorded (``stopped_by``). The record also holds what says
+whether two trainings should match: the steps, the torch and SB3 versions and the thread count.
+
+``train.canonical`` names a group file: the policy is then trained in its canonical frame
+(:class:`~symsweep.canonical.wrappers.CanonicalVecEnv`, inside the normalisation), and the group
+file is copied beside the policy as ``<name>.canonical.yaml``, where
+:class:`~symsweep.policies.sb3.SB3Policy` finds it (docs/canonical.md).
 
     python -m symsweep.train +train=uav_rl
 """
@@ -36,7 +43,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from symsweep.cache import cached_output
 from symsweep.envs.vec_env import BatchedVecEnv
 from symsweep.errors import SchemaError
-from symsweep.policies.sb3 import normalizer_path
+from symsweep.policies.sb3 import canonical_path, normalizer_path
 from symsweep.seeding import derive_seed, file_hash
 from symsweep.spec import TrainSpec
 from symsweep.stages.pretrain import pretrain
@@ -85,8 +92,12 @@ def _train(spec: TrainSpec, out: Path, norm_path: Path) -> dict[str, Any]:
     set_random_seed(seed)
     sim = spec.make_sim()
     gamma = float(spec.hyperparams.get("gamma", 0.99))
-    venv = VecNormalize(BatchedVecEnv(sim, spec.n_envs, seed=seed), norm_obs=spec.normalize_obs,
-                        norm_reward=spec.normalize_reward, gamma=gamma)
+    base = BatchedVecEnv(sim, spec.n_envs, seed=seed)
+    if spec.canonical is not None:
+        from symsweep.canonical.wrappers import CanonicalVecEnv
+
+        base = CanonicalVecEnv(base, spec.canonical)  # inside VecNormalize: it must see raw states
+    venv = VecNormalize(base, norm_obs=spec.normalize_obs, norm_reward=spec.normalize_reward, gamma=gamma)
     model = algo(spec.policy, venv, seed=seed, device="cpu", verbose=0, **_hyperparams(spec.hyperparams))
     t_start = time.perf_counter()  # the wall-time budget covers pretraining too
     cloned: dict[str, Any] | None = None
@@ -136,11 +147,28 @@ def _train(spec: TrainSpec, out: Path, norm_path: Path) -> dict[str, Any]:
         tmp.with_suffix(".zip").replace(tmp)
     with atomic_path(norm_path) as tmp:
         venv.save(tmp)
+    group = canonical_path(out)
+    if spec.canonical is not None:
+        with atomic_path(group) as tmp:
+            tmp.write_bytes(Path(spec.canonical).read_bytes())
+    elif group.exists():
+        group.unlink()  # an earlier canonical training's group does not belong to this policy
+    capped = model.num_timesteps < spec.total_timesteps
+    if capped:
+        log.warning("train %s: the wall-time cap (max_minutes=%g) stopped training at %d of %d steps; this policy "
+                    "depends on the machine's load, and another training of the recipe will differ", spec.name,
+                    spec.max_minutes, model.num_timesteps, spec.total_timesteps)
     return {
         "algo": spec.algo.upper(),
         "timesteps": int(model.num_timesteps),
+        "total_timesteps": spec.total_timesteps,
         "seconds": round(budget.elapsed(), 1),
-        "stopped_by": "max_minutes" if model.num_timesteps < spec.total_timesteps else "total_timesteps",
+        "stopped_by": "max_minutes" if capped else "total_timesteps",
+        "torch": torch.__version__,
+        "stable_baselines3": sb3.__version__,
+        "num_threads": spec.num_threads,
+        "canonical": None if spec.canonical is None else {"group": str(spec.canonical),
+                                                          "sha": file_hash(spec.canonical)},
         "last_episodes": {"return": float(np.mean(budget.rewards)) if budget.rewards else None,
                           **{k: float(np.mean(v)) for k, v in budget.metrics.items()}},
         **({"pretrain": cloned} if cloned is not None else {}),
