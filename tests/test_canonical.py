@@ -259,3 +259,23 @@ def test_a_hand_written_group_file_is_checked_naming_the_file_and_key(tmp_path, 
     with pytest.raises(ConfigError, match="no such group file"):
         load(tmp_path / "missing.yaml")
     assert parse({"generators": ["rotate_z"], "schema": env_schema("uav_wind")}, "inline").name == "SO(2)"
+
+
+def test_the_features_extractor_is_the_same_rule_in_torch():
+    import torch
+    from gymnasium.spaces import Box
+
+    from symsweep.canonical.extractor import CanonicalFeatures
+
+    columns = list(BilliardSim().state_columns)
+    group = {"generators": ["c4", "reflect_x"], "schema": env_schema("billiard")}  # as SB3 stores it in a .zip
+    f = CanonicalFeatures(Box(-np.inf, np.inf, shape=(4,)), group=group, obs_columns=columns)
+    rng = np.random.default_rng(7)
+    states = rng.uniform(-1, 1, size=(200, 4))
+    base = f(torch.as_tensor(states, dtype=torch.float64))
+    np.testing.assert_allclose(base.numpy(), f.canon.canonicalise(states)[0], atol=1e-12)
+    for _, g in named_elements(f.canon, rng):
+        moved = f.canon.act(np.broadcast_to(g, (200, 2, 2)), states)
+        torch.testing.assert_close(f(torch.as_tensor(moved, dtype=torch.float64)), base, atol=1e-9, rtol=0)
+    with pytest.raises(ConfigError, match="obs_columns names 4 columns"):
+        CanonicalFeatures(Box(-np.inf, np.inf, shape=(5,)), group=group, obs_columns=columns)
