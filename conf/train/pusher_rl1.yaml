@@ -19,7 +19,8 @@ train:
   policy: MlpPolicy
   n_envs: 32
   total_timesteps: 2000000
-  max_minutes: 20           # wall time on one core, pretraining included; whichever limit comes first
+  max_minutes: 60           # a safety cap only (pretraining included): total_timesteps decides the policy,
+                            # so it is the same on a busy machine; a cap that fires warns and is recorded
   normalize: {obs: false, reward: true}
   pretrain:
     expert: {_target_: symsweep.policies.push_expert.PushExpert}

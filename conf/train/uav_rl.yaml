@@ -13,7 +13,8 @@ train:
   policy: MlpPolicy
   n_envs: 128
   total_timesteps: 12000000
-  max_minutes: 20           # wall-time cap on 2 cores; whichever limit comes first stops training
+  max_minutes: 60           # a safety cap only: total_timesteps decides the policy, so it is the same on a
+                            # busy machine; a cap that fires warns and is recorded (stopped_by in the .json)
   normalize: {obs: true, reward: true}
   hyperparams:
     n_steps: 128
