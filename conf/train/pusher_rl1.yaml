@@ -19,7 +19,8 @@ train:
   policy: MlpPolicy
   n_envs: 32
   total_timesteps: 2000000
-  max_minutes: 20           # wall time on one core, pretraining included; whichever limit comes first
+  max_minutes: 60           # a safety cap only (pretraining included): total_timesteps decides the policy,
+                            # so it is the same on a busy machine; a cap that fires warns and is recorded
   normalize: {obs: false, reward: true}
   pretrain:
     expert: {_target_: symsweep.policies.push_expert.PushExpert}
@@ -43,8 +44,11 @@ train:
       net_arch: [256, 256]
       features_extractor_class: symsweep.policies.extractors.PusherFeatures
       # Build in the quarter-turn symmetry the random-policy sweep finds in the physics: the
-      # state is turned into q1's canonical sector first, so the policy is exactly C4-invariant.
-      # Reflections are left to training, so whether they survive stays a finding.
+      # general canonical rule (symsweep.canonical, docs/canonical.md) turns the state into
+      # q1's canonical sector first, so the policy is exactly C4-invariant. `canonical` names
+      # the group's generators (comma-separated) on the pusher's schema; c4 keeps this recipe,
+      # and the policies trained from it, as they were. Reflections are left to training, so
+      # whether they survive stays a finding.
       features_extractor_kwargs: {canonical: c4}
   num_threads: 1
   log_every: 100000
