@@ -119,6 +119,7 @@ def _train(spec: TrainSpec, out: Path, norm_path: Path) -> dict[str, Any]:
             self.metrics: defaultdict[str, deque[float]] = defaultdict(lambda: deque(maxlen=500))
             self.returns = np.zeros(venv.num_envs)
             self.next_log = spec.log_every
+            self.curve: list[dict[str, float]] = []  # the logged points, kept in the record for plots
 
         def _on_step(self) -> bool:
             self.returns += venv.get_original_reward()
@@ -131,10 +132,16 @@ def _train(spec: TrainSpec, out: Path, norm_path: Path) -> dict[str, Any]:
             if self.num_timesteps >= self.next_log:
                 self.next_log += spec.log_every
                 log.info("train %s: %d steps, %.0f s, %s", spec.name, self.num_timesteps, self.elapsed(), self.summary())
+                self.curve.append(self.point())
             return self.elapsed() < 60.0 * spec.max_minutes
 
         def elapsed(self) -> float:
             return time.perf_counter() - self.t0
+
+        def point(self) -> dict[str, float | None]:
+            means = {k: float(np.mean(v)) for k, v in self.metrics.items()}
+            ret = float(np.mean(self.rewards)) if self.rewards else None
+            return {"steps": int(self.num_timesteps), "seconds": round(self.elapsed(), 1), "return": ret, **means}
 
         def summary(self) -> str:
             parts = [f"return {np.mean(self.rewards):.2f}"] if self.rewards else []
@@ -171,6 +178,7 @@ def _train(spec: TrainSpec, out: Path, norm_path: Path) -> dict[str, Any]:
                                                           "sha": file_hash(spec.canonical)},
         "last_episodes": {"return": float(np.mean(budget.rewards)) if budget.rewards else None,
                           **{k: float(np.mean(v)) for k, v in budget.metrics.items()}},
+        "curve": budget.curve,  # every log_every steps: the running means of the last 500 episodes
         **({"pretrain": cloned} if cloned is not None else {}),
     }
 
