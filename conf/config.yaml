@@ -66,6 +66,8 @@ policy_training:
 # python -m symsweep.evaluate +experiment=<name>: each policy's task measures
 evaluate:
   n_episodes: 1000
+  mirror: null        # e.g. reflect_x: also draw each policy's paths from mirrored starts
+  n_paths: 5
 
 paths:
   data: data

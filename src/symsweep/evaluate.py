@@ -6,11 +6,15 @@ target-reach rate, the pusher's success rate and final ball-to-target distance).
 (env, policy) pair of the experiment's grid is rolled out for ``evaluate.n_episodes`` fresh
 episodes, from a stream of its own (``seed``, "evaluate"), so the numbers are reproducible and
 independent of the sweep's data. Means come with a 95% interval (Wilson for rates, normal
-otherwise). Writes ``outputs/<experiment>/policies.{md,csv}``.
+otherwise). Writes ``outputs/<experiment>/policies.{md,csv}``; ``training.png``, the trained
+policies' curves from their records; and with ``evaluate.mirror=reflect_x`` (any fixed mirror
+or half turn) ``mirrored_<env>.png``, each policy's paths from ``evaluate.n_paths`` starts and
+from their mirror images (:mod:`symsweep.mirrored`).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -19,8 +23,9 @@ import numpy as np
 from omegaconf import DictConfig
 from rich.console import Console
 
-from symsweep import tables
+from symsweep import plots, tables
 from symsweep.cli import run
+from symsweep.mirrored import mirrored_paths
 from symsweep.seeding import rng_for
 from symsweep.stages.simulate import simulate_rollout
 from symsweep.sweep import expand, hydra_context
@@ -77,7 +82,36 @@ def main(argv: list[str]) -> int:
                               ([r["env"], r["policy"], r["metric"], f"{r['mean']:.3f}", ci]
                                for r, ci in zip(rows, interval, strict=True)), right=("mean",)))
     console.print(f"written: {out}/policies.{{md,csv}}")
+    for figure in _figures(seen, out):
+        console.print(f"written: {figure}")
     return 0
+
+
+def _figures(seen: dict[tuple[str, str], DictConfig], out: Path) -> list[Path]:
+    """The trained policies' curves (from their records) and, with ``evaluate.mirror``, each
+    env's paths from mirrored starts."""
+    written = []
+    curves = {}
+    for (_, policy), cfg in seen.items():
+        agent = cfg.policy.get("agent")
+        record = Path(agent.path).with_suffix(".json") if agent is not None and agent.get("path") else None
+        if record is not None and record.is_file():
+            curve = json.loads(record.read_text()).get("curve")
+            if curve:
+                curves[policy] = curve
+    if curves:
+        metrics = sorted({k for c in curves.values() for p in c for k in p} - {"steps", "seconds"},
+                         key=lambda k: (k != "return", k))
+        written.append(plots.training_curves(curves, metrics, out / "training.png"))
+    first = next(iter(seen.values()), None)
+    mirror = None if first is None else first.evaluate.get("mirror")
+    if mirror:
+        by_env: dict[str, dict] = {}
+        for (env, policy), cfg in seen.items():
+            by_env.setdefault(env, {})[policy] = mirrored_paths(cfg, str(mirror), int(cfg.evaluate.n_paths))
+        for env, paths in by_env.items():
+            written.append(plots.mirrored_paths_plot(paths, out / f"mirrored_{env}.png"))
+    return written
 
 
 if __name__ == "__main__":

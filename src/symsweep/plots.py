@@ -80,3 +80,41 @@ def scan_plot(curves: dict[str, list[tuple[float, float, float, float, str]]], m
     fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
     return path
+
+
+def training_curves(curves: dict[str, list[dict]], metrics: list[str], path: Path) -> Path:
+    """One panel per task measure against environment steps, one line per policy (the running
+    means a training logs every ``log_every`` steps, kept in the policy's record)."""
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3), squeeze=False)
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        for name, curve in curves.items():
+            pts = [(p["steps"], p[metric]) for p in curve if p.get(metric) is not None]
+            if pts:
+                steps, values = zip(*pts, strict=True)
+                ax.plot(np.asarray(steps) / 1e6, values, label=name)
+        ax.set(xlabel="environment steps (M)", title=metric)
+    axes[0][0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90, format="png")
+    plt.close(fig)
+    return path
+
+
+def mirrored_paths_plot(paths: dict, path: Path) -> Path:
+    """One panel per policy: paths from s0 (solid) and from g s0 mapped back by g (dashed),
+    one colour per start, other point fields' starts (targets) as crosses."""
+    fig, axes = plt.subplots(1, len(paths), figsize=(4.2 * len(paths), 4.2), squeeze=False)
+    for ax, (name, mp) in zip(axes[0], paths.items(), strict=True):
+        for i, (own, back) in enumerate(zip(mp.own, mp.mapped_back, strict=True)):
+            ax.plot(own[:, 0], own[:, 1], color=f"C{i}", lw=1.2)
+            ax.plot(back[:, 0], back[:, 1], color=f"C{i}", lw=1.2, ls="--")
+            ax.plot(own[0, 0], own[0, 1], "o", color=f"C{i}", ms=4)
+            for k in range(mp.points.shape[1]):
+                ax.plot(mp.points[i, k, 0], mp.points[i, k, 1], "x", color=f"C{i}", ms=6)
+        ax.set(title=f"{name}: solid from s0, dashed {mp.transform} from g s0, mapped back", aspect="equal",
+               xlabel=mp.plane[0], ylabel=mp.plane[1])
+        ax.title.set_fontsize(8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90, format="png")
+    plt.close(fig)
+    return path
