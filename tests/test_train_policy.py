@@ -74,12 +74,19 @@ def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp
     from symsweep.train import train_from_config as train_policy
 
     overrides = ["+train=uav_rl", f"paths.data={tmp_path}", "train.total_timesteps=512", "train.n_envs=4",
-                 "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=1"]
+                 "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=1",
+                 "train.log_every=256"]
     cfg = _cfg(*overrides)
     out = train_policy(cfg)
     assert out == tmp_path / "policies/uav_rl.zip"
     record = json.loads((tmp_path / "policies/uav_rl.json").read_text())
     assert record["algo"] == "PPO" and record["timesteps"] >= 512
+    # What says whether two trainings should match, and the curve a plot draws.
+    assert record["stopped_by"] == "total_timesteps" and record["total_timesteps"] == 512
+    assert record["num_threads"] == 1 and record["torch"].startswith("2.")
+    steps = [p["steps"] for p in record["curve"]]
+    assert steps == sorted(steps) and steps[0] >= 256 and len(steps) >= 2
+    assert {"steps", "seconds", "return"} <= set(record["curve"][-1])  # no episode ends in 512 steps: no task measure yet
     assert (tmp_path / "policies/uav_rl.vecnormalize.pkl").is_file()
     stamp = out.stat().st_mtime_ns
     caplog.set_level("INFO")
