@@ -1,8 +1,8 @@
 # @package _global_
 # The paper's Table 1 rows on the PyBullet pusher, plus the identity control, for the random
 # policy, two trained policies (conf/train/pusher_rl{1,2}.yaml: PPO fine-tuned from a clone of
-# the scripted pusher; each is trained first if its file under data/policies/ is missing, at
-# their 2M steps each, side by side) and the scripted pusher itself, an exactly equivariant
+# the scripted pusher; each is trained first if its file under data/policies/ is missing, for
+# its 2M steps, the two side by side) and the scripted pusher itself, an exactly equivariant
 # policy that controls for what the trained ones learnt.
 #   python -m symsweep +experiment=pusher -m
 defaults:
