@@ -48,25 +48,3 @@ def test_a_trivial_group_is_refused():
     s = summarise_group("billiard", "rl", "observational", PLANE, [("c4", A, .9), ("reflect_x", A, .9)])
     with pytest.raises(ConfigError, match="no element about the rotation axis reads symmetric"):
         group_file(s, schema("billiard"), {})
-
-
-@pytest.mark.slow
-def test_export_writes_group_yaml_from_a_real_sweep(workdir):
-    """A real (tiny) billiard sweep, then the export of its random policy's group: D4."""
-    from tests.helpers.cli import run_cli
-
-    r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=identity,c4,reflect_x", "data.n_traj=2000",
-                 "data.rollout_workers=1", "hydra.launcher.n_jobs=1", "discriminator.min_steps=100",
-                 "discriminator.max_steps=200", "sensitivity.rarities=[0.2]", "sensitivity.required=0.2", "-m"], workdir)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    r = run_cli(["-m", "symsweep.export", "quick", "--env", "billiard", "--policy", "random"], workdir)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    path = workdir / "outputs/quick/billiard/random/group.yaml"
-    gf = load(path)
-    assert (gf.name, gf.generators) == ("D4", ("c4", "reflect_x"))
-    assert gf.source["experiment"] == "quick" and gf.schema.field("pos").columns == ("x0", "y0")
-    canon = Canonicaliser(gf, ["x0", "y0", "vx0", "vy0"], ["fx0", "fy0"])
-    assert canon.elements().shape == (8, 2, 2)
-    bad = run_cli(["-m", "symsweep.export", "quick", "--env", "billiard", "--policy", "rl"], workdir)
-    assert bad.returncode == 2 and "has no group for env 'billiard', policy 'rl'" in bad.stderr
-    assert "--env billiard --policy random --test observational" in bad.stderr

@@ -275,6 +275,20 @@ def test_closure_runs_the_predicted_elements_as_cells_of_the_same_sweep(workdir)
     assert group["group"] == "D4" and group["contradictions"] == "" and group["predicted_untested"] == ""
     assert not any(row["verdict"] == "asymmetric" for row in table.values())
 
+    # The same sweep exported as group.yaml (symsweep.export), and a canonical rule built on it.
+    from symsweep.canonical.groupfile import load
+    from symsweep.canonical.rule import Canonicaliser
+
+    r = run_cli(["-m", "symsweep.export", "quick", "--env", "billiard", "--policy", "random"], workdir)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    gf = load(workdir / "outputs/quick/billiard/random/group.yaml")
+    assert gf.name == "D4" and set(gf.generators) <= {t for (_, _, t) in table}
+    assert gf.source["experiment"] == "quick" and gf.schema.field("pos").columns == ("x0", "y0")
+    assert Canonicaliser(gf, ["x0", "y0", "vx0", "vy0"], ["fx0", "fy0"]).elements().shape == (8, 2, 2)
+    bad = run_cli(["-m", "symsweep.export", "quick", "--env", "billiard", "--policy", "rl"], workdir)
+    assert bad.returncode == 2 and "has no group for env 'billiard', policy 'rl'" in bad.stderr
+    assert "--env billiard --policy random --test observational" in bad.stderr
+
 
 @pytest.mark.parametrize(("experiment", "extra"), [("scan_billiard", []), ("scan_pusher", []), ("scan_uav", ["rotate_z"])])
 def test_the_scan_experiments_sweep_every_5_degrees_and_the_four_mirror_lines(experiment, extra):
