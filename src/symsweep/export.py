@@ -100,6 +100,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--tracking-uri", default=os.environ.get("MLFLOW_TRACKING_URI", "sqlite:///mlflow.db"))
     ap.add_argument("--outputs", default="outputs")
     args = ap.parse_args(argv)
+    # One small config.yaml per export: MLflow's download progress bar is noise around it.
+    os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
     path = export(Tracker(tracking_uri(args.tracking_uri)), args.experiment, args.env, args.policy, args.test,
                   Path(args.outputs), args.run, args.margin)
     print(f"written: {path}")
