@@ -31,54 +31,24 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import os
 import subprocess
 import sys
 import tempfile
-import threading
-import time
 from collections import defaultdict
 from pathlib import Path
+
+from timed_sweep import TimedSweep  # beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 MODES = ("observational", "interventional", "replay")
 TARGET = 2.0
+ONE_THREAD = {"OMP_NUM_THREADS": "1"}
 
 
-class Sweep:
-    """One sweep from a fresh directory, in a subprocess, timed to its own exit."""
-
-    def __init__(self, name: str, workdir: Path, src: Path, overrides: list[str]) -> None:
-        self.name, self.workdir = name, workdir
-        workdir.mkdir(parents=True, exist_ok=True)
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(src), os.environ.get("PYTHONPATH", "")]),
-               "OMP_NUM_THREADS": "1"}
-        env.pop("MLFLOW_TRACKING_URI", None)
-        cmd = [sys.executable, "-m", "symsweep", *overrides,
-               f"mlflow.tracking_uri=sqlite:///{workdir / 'mlflow.db'}", "-m"]
-        self.command = " ".join(cmd[1:])
-        self.log = open(workdir / "sweep.log", "w")  # noqa: SIM115 (closed in wait)
-        self.t0 = time.perf_counter()
-        self.proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=self.log, stderr=subprocess.STDOUT)
-        self.seconds = math.nan
-        self.watcher = threading.Thread(target=self._watch)
-        self.watcher.start()
-
-    def _watch(self) -> None:
-        self.proc.wait()
-        self.seconds = time.perf_counter() - self.t0
-
-    def wait(self) -> float:
-        self.watcher.join()
-        self.log.close()
-        if self.proc.returncode != 0:
-            raise SystemExit(f"sweep {self.name} failed ({self.proc.returncode}); see {self.log.name}")
-        return self.seconds
-
-    def rows(self, experiment: str) -> list[dict[str, str]]:
-        with open(self.workdir / "outputs" / experiment / "table.csv") as f:
-            return list(csv.DictReader(f))
+def rows(sweep: TimedSweep, experiment: str) -> list[dict[str, str]]:
+    with open(sweep.workdir / "outputs" / experiment / "table.csv") as f:
+        return list(csv.DictReader(f))
 
 
 def worktree(ref: str, into: Path) -> Path:
@@ -113,16 +83,16 @@ def main(argv: list[str] | None = None) -> int:
           f"observational code: {args.baseline_ref or 'working tree'}", flush=True)
     side_by_side = args.jobs * 2 <= (os.cpu_count() or 1)
     try:
-        one = Sweep("observational", workdir / "observational", base_src, common)
+        one = TimedSweep(workdir / "observational", base_src, common, env=ONE_THREAD)
         if not side_by_side:
             one.wait()
-        three = Sweep("three modes", workdir / "modes", ROOT / "src", [*common, "test=" + ",".join(MODES)])
+        three = TimedSweep(workdir / "modes", ROOT / "src", [*common, "test=" + ",".join(MODES)], env=ONE_THREAD)
         t_one, t_three = one.wait(), three.wait()
     finally:
         if tree is not None:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=False)
 
-    rows_one, rows_three = one.rows(args.experiment), three.rows(args.experiment)
+    rows_one, rows_three = rows(one, args.experiment), rows(three, args.experiment)
     by_mode: dict[str, dict[tuple, dict]] = defaultdict(dict)
     for r in rows_three:
         by_mode[r.get("test") or "observational"][key(r)] = r

@@ -54,10 +54,8 @@ import argparse
 import csv
 import math
 import os
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,6 +67,8 @@ from torch.utils.data import DataLoader, TensorDataset
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
+
+from timed_sweep import TimedSweep  # noqa: E402 (beside this script)
 
 from symsweep.discriminator_inputs import padded_features  # noqa: E402
 from symsweep.labelled import TEST, TRAIN, Labelled  # noqa: E402
@@ -173,33 +173,6 @@ def naive_run(ds: Dataset, epochs: list[int], seed: int, margin: float, alpha: f
     return out
 
 
-class Symsweep:
-    """The quick sweep from a fresh directory, in a subprocess, timed to its own exit."""
-
-    def __init__(self, workdir: Path, jobs: int) -> None:
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
-        env.pop("MLFLOW_TRACKING_URI", None)
-        cmd = [sys.executable, "-m", "symsweep", "+experiment=quick", f"hydra.launcher.n_jobs={jobs}",
-               f"data.rollout_workers={jobs}", f"mlflow.tracking_uri=sqlite:///{workdir / 'mlflow.db'}", "-m"]
-        self.log = open(workdir / "symsweep.log", "w")  # noqa: SIM115 (closed in wait)
-        self.t0 = time.perf_counter()
-        self.proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=self.log, stderr=subprocess.STDOUT)
-        self.seconds = math.nan
-        self.watcher = threading.Thread(target=self._watch)
-        self.watcher.start()
-
-    def _watch(self) -> None:
-        self.proc.wait()
-        self.seconds = time.perf_counter() - self.t0
-
-    def wait(self) -> float:
-        self.watcher.join()
-        self.log.close()
-        if self.proc.returncode != 0:
-            raise SystemExit(f"the symsweep sweep failed ({self.proc.returncode}); see {self.log.name}")
-        return self.seconds
-
-
 def symsweep_rows(workdir: Path) -> dict[str, tuple[float, str]]:
     """transform -> (GRU accuracy, verdict) from the sweep's table.csv."""
     with open(workdir / "outputs" / "quick" / "table.csv") as f:
@@ -235,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
         data_dir = workdir / "naive-data"
         made = prepare(data_dir)
         (workdir / "sweep").mkdir(exist_ok=True)
-        sweep = Symsweep(workdir / "sweep", args.jobs)
+        sweep = TimedSweep(workdir / "sweep", ROOT / "src", ["+experiment=quick", f"hydra.launcher.n_jobs={args.jobs}",
+                                                             f"data.rollout_workers={args.jobs}"], log="symsweep.log")
         side_by_side = args.jobs == 1 and (os.cpu_count() or 1) >= 2
         print(f"symsweep started ({'side by side with the naive peer' if side_by_side else 'alone, first'})", flush=True)
         if not side_by_side:
