@@ -23,8 +23,16 @@ Two numbers, side by side in one run, on the same in-memory random tensors:
     same number of epochs. Gradients are reset with ``zero_grad(set_to_none=True)`` each
     batch, as in the real loop, so neither side pays for gradient accumulation.
 
+(c) **the paper's model, bare** -- :class:`~symsweep.discriminator.GRUDiscriminator`'s
+    forward, the BCE loss, ``.backward()`` and the same fused Adam step, on batches sliced in
+    order from the same training split: the model with no loop around it (no shuffling, no
+    gathering, no validation, no snapshots).
+
 The ratio ``(a) / (b)`` says how much of the GRU's raw speed the real training loop keeps;
 the target is >= 0.85 (the GRU should dominate, the loop around it should cost little).
+``(c) / (b)`` and ``(a) / (c)`` split that into what the architecture costs beyond the GRU
+(the embedding, the input gradient the embedding needs, the max-pool, the head, Adam) and
+what the loop costs beyond the model.
 
 ``--device cuda`` (or ``auto`` on a GPU machine) runs both sides on the GPU: the splits and
 the bare GRU's inputs are put there once, and each timed section ends with
@@ -58,7 +66,7 @@ import torch
 from torch import nn
 
 from symsweep.devices import resolve_device
-from symsweep.discriminator import DiscriminatorConfig, Split, train
+from symsweep.discriminator import DiscriminatorConfig, GRUDiscriminator, Split, train
 from symsweep.errors import ConfigError
 
 BATCH_SIZE = 128
@@ -117,6 +125,27 @@ def time_bare_gru(gru: nn.GRU, inputs: torch.Tensor, epochs: int) -> float:
     return time.perf_counter() - t0
 
 
+def time_bare_model(train_split: Split, epochs: int, threads: int, seed: int) -> float:
+    """Seconds for ``epochs`` passes of the paper's model (forward, loss, backward, Adam) over
+    ``train_split`` in order: what :func:`time_training` costs less the loop around the model."""
+    torch.manual_seed(seed)
+    model = GRUDiscriminator(train_split.x.shape[-1], EMBED_DIM, HIDDEN_DIM).to(train_split.x.device)
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3, fused=True)
+    loss_fn = nn.BCEWithLogitsLoss()
+    n = len(train_split)
+    model.train()
+    torch.set_num_threads(threads)
+    sync(train_split.x.device)
+    t0 = time.perf_counter()
+    for _ in range(epochs):
+        for i in range(0, n, BATCH_SIZE):
+            opt.zero_grad(set_to_none=True)
+            loss_fn(model(train_split.x[i : i + BATCH_SIZE]), train_split.y[i : i + BATCH_SIZE]).backward()
+            opt.step()
+    sync(train_split.x.device)
+    return time.perf_counter() - t0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--n", type=int, default=2500, help="training sequences (default 2500)")
@@ -157,28 +186,40 @@ def main(argv: list[str] | None = None) -> int:
     time_training(train_split, val_split, 1, args.threads, args.seed)
     torch.set_num_threads(args.threads)
     time_bare_gru(gru, bare_inputs, 1)
+    time_bare_model(train_split, 1, args.threads, args.seed)
 
     loop_s: list[float] = []
     bare_s: list[float] = []
+    model_s: list[float] = []
     for r in range(args.repeats):
         loop_s.append(
             time_training(train_split, val_split, args.epochs, args.threads, args.seed + r)
         )
         torch.set_num_threads(args.threads)
         bare_s.append(time_bare_gru(gru, bare_inputs, args.epochs))
+        model_s.append(time_bare_model(train_split, args.epochs, args.threads, args.seed + r))
         print(
-            f"round {r + 1}: train {steps / loop_s[-1]:>12,.0f} steps/s ({loop_s[-1]:.3f} s)   "
-            f"bare GRU {steps / bare_s[-1]:>12,.0f} steps/s ({bare_s[-1]:.3f} s)"
+            f"round {r + 1}: train {steps / loop_s[-1]:>10,.0f} steps/s ({loop_s[-1]:.3f} s)   "
+            f"bare GRU {steps / bare_s[-1]:>10,.0f} steps/s ({bare_s[-1]:.3f} s)   "
+            f"bare model {steps / model_s[-1]:>10,.0f} steps/s ({model_s[-1]:.3f} s)"
         )
 
     loop_rate = steps / statistics.median(loop_s)
     bare_rate = steps / statistics.median(bare_s)
+    model_rate = steps / statistics.median(model_s)
     ratio = loop_rate / bare_rate
     print(
         f"training loop (symsweep.discriminator.train): {loop_rate:,.0f} sequence-steps/s (median)"
     )
     print(
         f"bare nn.GRU forward+backward:                 {bare_rate:,.0f} sequence-steps/s (median)"
+    )
+    print(
+        f"the paper's model, no loop:                   {model_rate:,.0f} sequence-steps/s (median)"
+    )
+    print(
+        f"model / bare GRU {model_rate / bare_rate:.3f} (what the architecture costs); "
+        f"loop / model {loop_rate / model_rate:.3f} (what the loop costs)"
     )
     verdict = "meets" if ratio >= TARGET else "below"
     print(f"unrounded ratio {ratio:.4f}: {verdict} the target")

@@ -4,6 +4,8 @@ environments that cannot take a state."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -14,11 +16,15 @@ from symsweep.envs.gymnasium_sim import GymnasiumSim
 from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.errors import SchemaError
-from symsweep.labelled import TEST
+from symsweep.labelled import TEST, Labelled
 from symsweep.results import Row
 from symsweep.seeding import rng_for
-from symsweep.spec import INTERVENTIONAL, REPLAY, InterventionSpec, VerdictSpec
-from symsweep.stages.discriminate import initial_state_control
+from symsweep.spec import INTERVENTIONAL, REPLAY, InterventionSpec, TestSpec, VerdictSpec
+from symsweep.stages.discriminate import (
+    cached_initial_state_control,
+    control_key,
+    initial_state_control,
+)
 from symsweep.stages.intervene import intervene
 from symsweep.stages.report import to_csv, to_markdown
 from symsweep.stages.simulate import Starts, run_batch
@@ -359,3 +365,35 @@ def test_holm_runs_over_each_test_mode_apart():
     assert [r.holm_family for r in rows] == [2, 2, 6, 6, 6, 6, 6, 6]
     assert rows[0].p_equivalence_adjusted == pytest.approx(0.01)  # not 0.01 x 8
     assert rows[0].verdict == "symmetric"
+
+
+def test_the_initial_state_control_is_computed_once_for_starts_that_are_the_same_bytes(tmp_path):
+    """For a fixed element g, the interventional and the replay cell both start class 0 from
+    g s0 and class 1 from g s0': the control reads the same bytes, so the second cell reuses
+    the first's result (one file), which is exactly what running it again gives."""
+    sys_, trajs, schema = _billiard_data(600)
+    disc = DiscriminatorConfig(min_steps=50, max_steps=100, eval_every=50, patience=50)
+    test = TestSpec(discriminator=disc, verdict=VerdictSpec(), initial_state=True, seed=0, control_cache=tmp_path)
+    found = {}
+    for mode in (INTERVENTIONAL, REPLAY):
+        spec = InterventionSpec(mode=mode, system=sys_, stride=1, batch=4096)
+        data, _ = intervene(trajs, schema, parse_transform("c2", schema), 0, FRACTIONS, spec)
+        x, lengths = padded_features(data.trajs, schema)
+        found[mode] = (control_key(x, lengths, data, schema, test),
+                       cached_initial_state_control(x, lengths, data, schema, test), (x, lengths, data))
+    assert found[INTERVENTIONAL][0] == found[REPLAY][0]
+    assert [p.name for p in tmp_path.glob("*.json")] == [f"{found[REPLAY][0]}.json"]
+    x, lengths, data = found[REPLAY][2]
+    assert found[REPLAY][1] == found[INTERVENTIONAL][1] == initial_state_control(x, lengths, data, schema, disc,
+                                                                                   VerdictSpec(), 0)
+    # Anything the control reads changes the key: a label, a start, a setting.
+    flipped = Labelled(data.trajs, 1 - data.label, data.split)
+    moved = x.copy()
+    moved[0, 0, 0] += 1e-3
+    keys = {control_key(x, lengths, flipped, schema, test), control_key(moved, lengths, data, schema, test),
+            control_key(x, lengths, data, schema, replace(test, seed=1)), found[REPLAY][0]}
+    assert len(keys) == 4
+    # ... but a later step, which the control never reads, does not.
+    later = x.copy()
+    later[:, 1:] += 1.0
+    assert control_key(later, lengths, data, schema, test) == found[REPLAY][0]

@@ -141,6 +141,8 @@ class TestSpec:
     #: (in the others both classes start from g applied to the starts)
     mode: str = OBSERVATIONAL
     trees: TreesConfig = field(default_factory=TreesConfig)  # the second discriminator
+    #: where initial-state controls are cached by content (stages/discriminate); None: not cached
+    control_cache: Path | None = None
 
 
 @dataclass(frozen=True)

@@ -328,6 +328,7 @@ def resolve_tests(cfg: DictConfig) -> TestSpec:
         seed=int(cfg.seed),
         mode=mode_of(cfg),
         trees=TreesConfig(**plain(cfg.trees)),
+        control_cache=Path(cfg.paths.data) / "controls" / str(cfg.env.name) / str(cfg.policy.name),
     )
 
 

@@ -14,20 +14,30 @@ Two tests run on the same splits:
 
 When the control fires, :mod:`symsweep.stages.matching` gives the cell a matched re-run;
 :mod:`symsweep.stages.sensitivity` shows, on planted violations, what the test can detect.
+
+The control is cached by the content of what it reads (the first steps, labels and splits,
+and the settings), not by the cell: cells whose starts are the same bytes share one result.
+That is common: for a fixed element g, the interventional and replay cells both start class 0
+from g s0 and class 1 from g s0', and the identity cell's starts are the same in every mode.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 import torch
 
+from symsweep.cache import cached_output
 from symsweep.devices import resolve_device
 from symsweep.discriminator import (
+    RUNTIME_ONLY,
     DiscriminatorConfig,
     History,
     Split,
@@ -207,9 +217,44 @@ def run_tests(
     result = score_cell(x, lengths, data, spec, on_epoch)
     result.mode = spec.mode
     if spec.initial_state:
-        result.init, result.init_field = initial_state_control(x, lengths, data, schema, spec.discriminator,
-                                                               spec.verdict, spec.seed)
+        result.init, result.init_field = cached_initial_state_control(x, lengths, data, schema, spec)
     return result
+
+
+def control_key(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Schema, spec: TestSpec) -> str:
+    """A hash of everything :func:`initial_state_control` reads: the first steps' bytes, which
+    trajectories have one, the labels and splits, the fed fields and the settings (less those
+    that change only where and how fast it trains)."""
+    h = hashlib.sha256()
+    for a in (x[:, :1], np.minimum(lengths, 1), data.label, data.split):
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    disc = {k: v for k, v in asdict(spec.discriminator).items() if k not in RUNTIME_ONLY}
+    h.update(json.dumps({"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
+                         "seed": spec.seed}, sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
+def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Schema,
+                                 spec: TestSpec) -> tuple[TestResult, str]:
+    """:func:`initial_state_control`, computed once per content (:func:`control_key`) under
+    ``spec.control_cache`` (no cache when that is None). The result is a deterministic function
+    of what the key covers, so a hit returns exactly what a new run would."""
+    def run() -> tuple[TestResult, str]:
+        return initial_state_control(x, lengths, data, schema, spec.discriminator, spec.verdict, spec.seed)
+
+    if spec.control_cache is None:
+        return run()
+    path = Path(spec.control_cache) / f"{control_key(x, lengths, data, schema, spec)}.json"
+
+    def build(tmp: Path) -> None:
+        result, name = run()
+        tmp.write_text(json.dumps({"field": name, "result": result.to_dict()}))
+
+    cached_output(path, build, "initial-state control")
+    saved = json.loads(path.read_text())
+    return TestResult(**saved["result"]), str(saved["field"])
 
 
 def initial_state_control(
