@@ -4,7 +4,7 @@ What each side does
 -------------------
 (a) **symsweep**: ``python -m symsweep +experiment=quick -m`` in a fresh directory with its
     own MLflow sqlite store, timed from the command's start to its exit (a subprocess). That is everything
-    the README's table needs: the billiard rollout (5,000 trajectories), the nine labelled
+    the README's table needs: the billiard rollout (10,000 trajectories), the nine labelled
     datasets, per cell the GRU and the gradient-boosted trees with every statistic, the
     initial-state control (a GRU on all fields and one per field), the planted-violation
     control (once per source, again for the matched subset), the matched re-run of the
@@ -27,8 +27,8 @@ What each side does
 The epoch count is the smallest fixed one at which the naive verdicts match symsweep's
 (``--search`` finds it: one run per dataset to the largest count, the test scored at each
 count, which gives exactly the verdicts a run of that many epochs gives, since the path is
-the same). The one hard cell is the matched translation: 1,052 training trajectories, which
-the GRU needs about 1,000 gradient steps to separate (docs/benchmarks.md#discriminator-schedule);
+the same). The one hard cell is the matched translation (2,116 training trajectories at the
+quick sweep's size), which the GRU needs hundreds of gradient steps to separate (docs/benchmarks.md#discriminator-schedule);
 a fixed epoch count has to give every cell what the hardest one needs. A confounded cell
 matches an asymmetric naive verdict: the naive loop has no initial-state control, it sees the
 difference without knowing that it lies in the starts.
@@ -42,8 +42,8 @@ on.
 
 Usage::
 
-    python benchmarks/sweep.py [--epochs 16] [--jobs 1] [--workdir DIR]
-    python benchmarks/sweep.py --search 12,14,16,18,20,25,30 --workdir DIR --reuse   # pick --epochs
+    python benchmarks/sweep.py [--epochs 8] [--jobs 1] [--workdir DIR]
+    python benchmarks/sweep.py --search 4,6,8,10,12,14,16,20,30 --workdir DIR --reuse   # pick --epochs
 
 The last line printed is ``ratio: 0.xx (target <= 0.5)``. It reports; it does not gate.
 """
@@ -81,11 +81,11 @@ from tests.helpers.config import compose_config  # noqa: E402
 
 TRANSFORMS = ("identity", "c2", "c3", "c4", "c8", "rotate", "reflect_x", "reflect_y", "translate_x")
 MATCHED = "translate_x@matched"
-#: The smallest count of the search grids (5, 10, 20, .. 120, then 12, 14, .. 30) at which every
-#: naive verdict matches symsweep's: the strongest fair peer (docs/benchmarks.md#sweep-benchmark).
-#: Its verdicts match from 16 to 80 epochs; below, and from 100 on, the matched translation
-#: reads chance (too few steps; then overfitting with nothing to stop it).
-EPOCHS = 16
+#: The smallest count of the search grid (4, 6, 8, .. 16, 20, 30) at which every naive verdict
+#: matches symsweep's on the quick sweep's 10,000 trajectories: the strongest fair peer
+#: (docs/benchmarks.md#sweep-benchmark). At 6 and below the matched translation reads chance.
+#: (At 5,000 trajectories it was 16: the matched cell needs a number of steps, not of epochs.)
+EPOCHS = 8
 BATCH, LR, TARGET = 128, 3e-3, 0.5
 
 
@@ -203,9 +203,12 @@ def main(argv: list[str] | None = None) -> int:
     cfg = compose_config("+experiment=quick")
     rule = (float(cfg.verdict.margin), float(cfg.verdict.alpha), float(cfg.verdict.confidence))
     grid = sorted({int(e) for e in args.search.split(",")}) if args.search else [args.epochs]
-    symsweep_s, data_dir, sweep = math.nan, workdir / "data", None
+    # The naive side's labelled files (made by symsweep's stages; --reuse reads those of an
+    # earlier run in the same --workdir).
+    symsweep_s, data_dir, sweep = math.nan, workdir / "naive-data", None
+    if args.reuse and not data_dir.is_dir():
+        p.error(f"--reuse: {data_dir} is missing; run once without --reuse in --workdir {workdir}")
     if not args.reuse:
-        data_dir = workdir / "naive-data"
         made = prepare(data_dir)
         (workdir / "sweep").mkdir(exist_ok=True)
         sweep = TimedSweep(workdir / "sweep", ROOT / "src", ["+experiment=quick", f"hydra.launcher.n_jobs={args.jobs}",
@@ -227,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         if sorted(made) != theirs_files:
             raise SystemExit(f"the naive peer's labelled files differ from symsweep's: {sorted(made)} vs {theirs_files}")
         print("same labelled files as symsweep's (content-hashed names): yes")
-    theirs = symsweep_rows(workdir / "sweep" if sweep is not None else workdir)
+    theirs = symsweep_rows(workdir / "sweep")
 
     if args.search:
         print("naive verdicts by epoch count (symsweep's in the first column; * differs):")
