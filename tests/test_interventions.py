@@ -4,6 +4,7 @@ environments that cannot take a state."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -397,3 +398,20 @@ def test_the_initial_state_control_is_computed_once_for_starts_that_are_the_same
     later = x.copy()
     later[:, 1:] += 1.0
     assert control_key(later, lengths, data, schema, test) == found[REPLAY][0]
+
+
+def test_a_damaged_cached_control_is_rebuilt_not_trusted(tmp_path):
+    """A control file that is not one (truncated by hand, or an older format) is made again,
+    with the same result, rather than failing the cell with a JSON error."""
+    _, trajs, schema = _billiard_data(300)
+    data = Labelled(trajs, (np.arange(trajs.n_traj) % 2).astype(np.int8),
+                    np.repeat(np.arange(3, dtype=np.int8), [150, 30, 120]))
+    disc = DiscriminatorConfig(min_steps=20, max_steps=40, eval_every=20, patience=20)
+    test = TestSpec(discriminator=disc, verdict=VerdictSpec(), initial_state=True, seed=0, control_cache=tmp_path)
+    x, lengths = padded_features(data.trajs, schema)
+    first = cached_initial_state_control(x, lengths, data, schema, test)
+    path = tmp_path / f"{control_key(x, lengths, data, schema, test)}.json"
+    for damage in ('{"field": "all", "resu', '{"field": "all"}', '[]'):
+        path.write_text(damage)
+        assert cached_initial_state_control(x, lengths, data, schema, test) == first
+    assert json.loads(path.read_text())["field"] == first[1]

@@ -9,7 +9,7 @@ experiment_name: quick
 data:
   # 4,000 test trajectories. "Symmetric" needs every symmetric cell's interval inside the
   # margin after Holm: at 2,000, a cell's accuracy strays far enough by chance about once in
-  # 15 cells (billiard reflect_y, interventional, read inconclusive at seed 0); at 4,000 the
+  # 17 symmetric cells (billiard reflect_y, interventional, read inconclusive at seed 0); at 4,000 the
   # worst adjusted equivalence p of the sweep went from 6e-3 to 8e-7. The training budget is
   # counted in steps, so the sweep took the same time (3 min 11 s against 3 min 13 s, side by side).
   n_traj: 10000

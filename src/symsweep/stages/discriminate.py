@@ -252,9 +252,20 @@ def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Label
         result, name = run()
         tmp.write_text(json.dumps({"field": name, "result": result.to_dict()}))
 
-    cached_output(path, build, "initial-state control")
-    saved = json.loads(path.read_text())
-    return TestResult(**saved["result"]), str(saved["field"])
+    cached_output(path, build, "initial-state control", is_current=lambda p: _read_control(p) is not None)
+    saved = _read_control(path)
+    assert saved is not None, f"{path}: just written, yet unreadable"
+    return saved
+
+
+def _read_control(path: Path) -> tuple[TestResult, str] | None:
+    """A cached control, or None if the file is not one (damaged, or from an older format):
+    the cache then rebuilds it rather than failing the cell."""
+    try:
+        saved = json.loads(path.read_text())
+        return TestResult(**saved["result"]), str(saved["field"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def initial_state_control(
