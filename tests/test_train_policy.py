@@ -68,7 +68,9 @@ def test_uav_reward_pays_for_progress_and_targets():
     assert np.all(reached.reached[:, 0]) and np.all(sim.reward(at_target, None, reached) > 9.0)
 
 
-def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp_path, caplog):
+def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp_path, caplog, monkeypatch):
+    import tempfile
+
     from symsweep.policies.sb3 import SB3Policy
     from symsweep.systems import make_sim
     from symsweep.train import train_from_config as train_policy
@@ -77,8 +79,12 @@ def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp
                  "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=64", "train.hyperparams.n_epochs=1",
                  "train.log_every=256"]
     cfg = _cfg(*overrides)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where SB3's default logger makes its directory
     out = train_policy(cfg)
     assert out == tmp_path / "policies/uav_rl.zip"
+    assert not list(scratch.glob("SB3-*"))  # training leaves nothing behind in the temp dir
     record = json.loads((tmp_path / "policies/uav_rl.json").read_text())
     assert record["algo"] == "PPO" and record["timesteps"] >= 512
     # What says whether two trainings should match, and the curve a plot draws.

@@ -37,6 +37,7 @@ import stable_baselines3 as sb3
 import torch
 from hydra.utils import get_class
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -99,6 +100,9 @@ def _train(spec: TrainSpec, out: Path, norm_path: Path) -> dict[str, Any]:
         base = CanonicalVecEnv(base, spec.canonical)  # inside VecNormalize: it must see raw states
     venv = VecNormalize(base, norm_obs=spec.normalize_obs, norm_reward=spec.normalize_reward, gamma=gamma)
     model = algo(spec.policy, venv, seed=seed, device="cpu", verbose=0, **_hyperparams(spec.hyperparams))
+    # The curve is kept in the policy's record (Budget below), so SB3's logger writes nothing;
+    # its default would still make an empty /tmp/SB3-<date> directory for every training.
+    model.set_logger(Logger(folder=None, output_formats=[]))
     t_start = time.perf_counter()  # the wall-time budget covers pretraining too
     cloned: dict[str, Any] | None = None
     if spec.pretrain is not None:
