@@ -4,8 +4,8 @@ For a few starts s0 of a policy's own stream, the policy is run from s0 and from
 through ``BatchedSim.reset_to``, hidden variables drawn as the interventional test draws
 them), and the second path is mapped back by g. An equivariant closed loop puts the two paths
 on top of each other, up to the hidden variables (the UAV's gusts) that each start draws
-afresh and a stochastic policy's own noise (each run has its own stream); a policy that breaks g sends the mapped-back path elsewhere, which is what the test
-detects.
+afresh and a stochastic policy's own noise (each run has its own stream); a policy that
+breaks g sends the mapped-back path elsewhere, which is what the test detects.
 
 Only a fixed involution g (a mirror, a half turn) is drawn: the picture maps back by g itself.
 """

@@ -31,6 +31,18 @@ def content_hash(obj: Any, length: int = 12) -> str:
     return hashlib.sha256(blob).hexdigest()[:length]
 
 
+def arrays_hash(arrays: list[np.ndarray], obj: Any, length: int = 12) -> str:
+    """A stable hash of arrays (their dtypes, shapes and bytes) and a JSON-able object, for
+    results keyed by the data they read rather than by the config that made it."""
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    h.update(json.dumps(obj, sort_keys=True, default=str, separators=(",", ":")).encode())
+    return h.hexdigest()[:length]
+
+
 def file_hash(path, length: int = 12) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as fh:

@@ -23,7 +23,6 @@ from g s0 and class 1 from g s0', and the identity cell's starts are the same in
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import math
@@ -48,7 +47,7 @@ from symsweep.discriminator import (
 from symsweep.discriminator_inputs import feature_groups, gru_inputs, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema import Schema
-from symsweep.seeding import derive_seed, rng_for
+from symsweep.seeding import arrays_hash, derive_seed, rng_for
 from symsweep.spec import OBSERVATIONAL, TestSpec, VerdictSpec
 from symsweep.summary_discriminator import TreesConfig, fit_scores, summarise
 from symsweep.two_sample import ScoreTests, bonferroni_min, equivalence_p, score_tests
@@ -225,15 +224,10 @@ def control_key(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Sche
     """A hash of everything :func:`initial_state_control` reads: the first steps' bytes, which
     trajectories have one, the labels and splits, the fed fields and the settings (less those
     that change only where and how fast it trains)."""
-    h = hashlib.sha256()
-    for a in (x[:, :1], np.minimum(lengths, 1), data.label, data.split):
-        a = np.ascontiguousarray(a)
-        h.update(f"{a.dtype.str}{a.shape}".encode())
-        h.update(a.tobytes())
     disc = {k: v for k, v in asdict(spec.discriminator).items() if k not in RUNTIME_ONLY}
-    h.update(json.dumps({"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
-                         "seed": spec.seed}, sort_keys=True, default=str).encode())
-    return h.hexdigest()[:16]
+    return arrays_hash([x[:, :1], np.minimum(lengths, 1), data.label, data.split],
+                       {"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
+                        "seed": spec.seed}, length=16)
 
 
 def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Schema,
