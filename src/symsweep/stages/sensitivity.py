@@ -123,7 +123,21 @@ def ensure_sensitivity(sens: SensitivitySpec, test: TestSpec, rollout_file: Path
         found = planted_control(data, sens.labels.schema, test, sens)
         tmp.write_text(json.dumps({"feature": found.feature, "tried": {str(r): p for r, p in found.tried.items()}}))
 
-    cached_output(path, build, "planted-violation control")
-    saved = json.loads(path.read_text())
-    return Sensitivity(required=sens.required, alpha=test.verdict.alpha,
-                       tried={float(r): float(p) for r, p in saved["tried"].items()}, feature=saved["feature"])
+    def read(p: Path) -> Sensitivity | None:
+        return _read_sensitivity(p, sens.required, test.verdict.alpha)
+
+    cached_output(path, build, "planted-violation control", is_current=lambda p: read(p) is not None)
+    found = read(path)
+    assert found is not None, f"{path}: just written, yet unreadable"
+    return found
+
+
+def _read_sensitivity(path: Path, required: float, alpha: float) -> Sensitivity | None:
+    """A cached control, or None if the file is not one (damaged, or from an older format):
+    the cache then rebuilds it rather than failing every cell of the source."""
+    try:
+        saved = json.loads(path.read_text())
+        return Sensitivity(required=required, alpha=alpha,
+                           tried={float(r): float(p) for r, p in saved["tried"].items()}, feature=str(saved["feature"]))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
