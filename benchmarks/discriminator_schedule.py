@@ -22,7 +22,8 @@ Usage (from the repository root; one core)::
 
 Cells: ``failing`` (billiard translate_x@matched; pusher random rotate, c3, c8 at hold 5),
 ``hold2`` (pusher random c3, c6, c8 at hold 2), ``passing`` (billiard identity, c4, c3;
-pusher random identity, c4), or cell names separated by commas.
+pusher random identity, c4), or cell names separated by commas. ``--fields`` trains on subsets
+of the fed fields (``--fields "ball;ball,target;-ball_r"``): which fields hide a signal.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ from symsweep.discriminator import (
     _loss_correct,
     train,
 )
-from symsweep.discriminator_inputs import gru_inputs, padded_features
+from symsweep.discriminator_inputs import feature_groups, gru_inputs, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL
 from symsweep.seeding import derive_seed
 from symsweep.stages.matching import matched_subset
@@ -131,7 +132,9 @@ def old_train(train_split: Split, val_split: Split, seed: int, max_epochs: int =
     return model, hist
 
 
-def load(name: str):
+def load(name: str, fields: str = ""):
+    """The cell's splits for every input option, on the fed fields ``fields`` names (all when
+    empty; ``-a,b`` is all but a and b)."""
     overrides, matched = CELLS[name]
     (cfg,) = expand(BASE + overrides)
     spec = resolve_cell(cfg)
@@ -139,8 +142,20 @@ def load(name: str):
     if matched:
         data = matched_subset(data, spec.labels.schema, list(spec.init_support), spec.seed)
     x, lengths = padded_features(data.trajs, spec.labels.schema)
+    x = x[..., field_features(spec.labels.schema, fields)]
     splits = {(s, d): make_splits(gru_inputs(x, lengths, s, d), lengths, data) for s in (False, True) for d in (False, True)}
     return splits, spec.test.discriminator, derive_seed(spec.seed, "train")
+
+
+def field_features(schema, fields: str) -> list[int]:
+    """The feature indices of the fed fields named in ``fields`` (see :func:`load`)."""
+    groups = dict(feature_groups(schema))
+    names = [f for f in fields.lstrip("-").split(",") if f]
+    unknown = sorted(set(names) - set(groups))
+    if unknown:
+        raise SystemExit(f"--fields: {unknown} are not fed fields of this cell; choose from {sorted(groups)}")
+    chosen = [f for f in groups if (f not in names) == fields.startswith("-")] if names else list(groups)
+    return [i for f in chosen for i in groups[f]]
 
 
 def make_splits(x, lengths, data) -> list[Split]:
@@ -168,17 +183,23 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--cells", default="failing,passing")
     p.add_argument("--variants", default="old,new")
+    p.add_argument("--fields", default="", help="fed-field subsets to train on, separated by ';': each "
+                   "a comma list of field names (ball,ball_vel) or all but some (-target); default all")
     args = p.parse_args(argv)
     names = [c for g in args.cells.split(",") for c in GROUPS.get(g, [g])]
     variants = args.variants.split(",")
-    print(f"{'cell':30s} {'n_train':>7s} {'n_test':>6s} " + " ".join(f"{v + ' acc':>12s} {'s':>5s} {'best/steps':>10s}" for v in variants), flush=True)
+    subsets = args.fields.split(";")
+    print(f"{'cell':30s} {'fields':22s} {'n_train':>7s} {'n_test':>6s} "
+          + " ".join(f"{v + ' acc':>12s} {'s':>5s} {'best/steps':>10s}" for v in variants), flush=True)
     for name in names:
-        splits, base, seed = load(name)
-        cols = []
-        for v in variants:
-            acc, wall, best, steps = run(v, splits, base, seed)
-            cols.append(f"{100 * acc:11.1f}% {wall:5.1f} {f'{best}/{steps}':>10s}")
-        print(f"{name:30s} {len(splits[False, False][0]):7d} {len(splits[False, False][2]):6d} " + " ".join(cols), flush=True)
+        for fields in subsets:
+            splits, base, seed = load(name, fields)
+            cols = []
+            for v in variants:
+                acc, wall, best, steps = run(v, splits, base, seed)
+                cols.append(f"{100 * acc:11.1f}% {wall:5.1f} {f'{best}/{steps}':>10s}")
+            print(f"{name:30s} {fields or 'all':22s} {len(splits[False, False][0]):7d} {len(splits[False, False][2]):6d} "
+                  + " ".join(cols), flush=True)
     return 0
 
 

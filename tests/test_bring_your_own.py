@@ -19,7 +19,9 @@ TINY = ["data.n_traj=300", "discriminator.max_steps=9"]
 
 
 def test_gymnasium_env_by_id_end_to_end(workdir):
-    r = run_cli(["-m", "symsweep", "+experiment=mountain_car", "transform=identity,reflect_x,translate_x", *TINY, "-m"], workdir)
+    # In-process (the basic launcher): the experiment's joblib launcher is tested by test_sweep_verdicts.py.
+    r = run_cli(["-m", "symsweep", "+experiment=mountain_car", "transform=identity,reflect_x,translate_x", *TINY,
+                 "hydra/launcher=basic", "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/mountain_car/table.csv")
     assert {t for (_, _, t) in table} >= {"identity", "reflect_x", "translate_x"}

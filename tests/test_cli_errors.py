@@ -57,6 +57,7 @@ def test_unknown_transform_token(tmp_path):
     r = run_cli(["-m", "symsweep", "transform=custom", "transform.spec=c4+foo", *TINY], tmp_path)
     assert_clean_failure(r, tmp_path, "unknown transform 'foo'")
     assert not (tmp_path / "data").exists(), "work was done before the transform was checked"
+    assert not (tmp_path / "mlflow.db").exists(), "a tracking store was made for a cell that cannot run"
 
 
 def test_unknown_transform_config(tmp_path):
@@ -70,7 +71,7 @@ def test_unknown_transform_config_in_a_multirun_stops_before_any_cell(tmp_path):
     r = run_cli(["-m", "symsweep", "transform=identity,c5", *TINY, "-m"], tmp_path)
     assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
     assert "transform/c5" in r.stderr and "cannot start" in r.stderr
-    assert not (tmp_path / "data").exists()
+    assert not (tmp_path / "data").exists() and not (tmp_path / "mlflow.db").exists()
 
 
 def test_any_cn_from_config(tmp_path):
@@ -82,21 +83,21 @@ def test_any_cn_from_config(tmp_path):
 def test_rotation_about_x_in_2d(tmp_path):
     r = run_cli(["-m", "symsweep", "transform=rotate_x", *TINY], tmp_path)
     assert_clean_failure(r, tmp_path, "2d frame", "rotate_x")
-    assert not (tmp_path / "data").exists()
+    assert not (tmp_path / "data").exists() and not (tmp_path / "mlflow.db").exists()
 
 
 def test_bad_cell_fails_the_sweep_before_any_work(tmp_path):
     r = run_cli(["-m", "symsweep", "transform=identity,c4,rotate_x", *TINY, "-m"], tmp_path)
     assert r.returncode != 0
     assert "rotate_x" in r.stderr and "2d frame" in r.stderr
-    assert not (tmp_path / "data").exists()
+    assert not (tmp_path / "data").exists() and not (tmp_path / "mlflow.db").exists()
 
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="needs a machine without a GPU")
 def test_cuda_without_a_gpu_stops_before_any_work_naming_the_field(tmp_path):
     r = run_cli(["-m", "symsweep", "transform=c4", "discriminator.device=cuda", *TINY], tmp_path)
     assert_clean_failure(r, tmp_path, "discriminator.device=cuda", "no GPU")
-    assert r.returncode == 2 and not (tmp_path / "data").exists()
+    assert r.returncode == 2 and not (tmp_path / "data").exists() and not (tmp_path / "mlflow.db").exists()
     r = run_cli(["-m", "symsweep", "transform=identity,c4", "discriminator.device=cuda", *TINY, "-m"], tmp_path)
     assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
     assert "discriminator.device=cuda" in r.stderr and not (tmp_path / "data").exists()

@@ -42,8 +42,10 @@ def test_compare_two_real_sweeps_flags_the_verdict_that_gravity_breaks(workdir):
 
     # Small on purpose: without gravity the reflection is at chance but its interval too wide
     # to call symmetric (inconclusive); gravity makes it plainly asymmetric.
+    # In-process (the basic launcher): this is about compare, and the joblib launcher the
+    # experiment picks is tested end to end by tests/test_sweep_verdicts.py.
     sweep = ["-m", "symsweep", "+experiment=quick", "transform=identity,reflect_y", "data.n_traj=600",
-             "discriminator.max_steps=30"]
+             "discriminator.max_steps=30", "hydra/launcher=basic"]
     assert run_cli([*sweep, "-m"], workdir).returncode == 0
     r = run_cli(["-m", "symsweep.compare", "quick"], workdir)
     assert r.returncode == 2 and "only one sweep" in r.stderr

@@ -24,7 +24,8 @@ def _cells(workdir, experiment: str) -> list:
             if r.data.tags.get("symsweep.role") == "cell"]
 
 
-def test_twenty_parallel_cells_on_sqlite_all_log_without_lock_errors(workdir):
+def test_twenty_parallel_cells_on_sqlite_all_log_without_lock_errors(fresh_workdir):
+    workdir = fresh_workdir  # the store is created (and migrated) by this sweep, before its parallel jobs
     # 5 transforms x 4 seeds = 20 cells, two joblib workers writing to one sqlite store.
     transforms = "identity,c2,c3,c4,c8"
     r = run_cli(["-m", "symsweep", "+experiment=quick", f"transform={transforms}", "seed=0,1,2,3",

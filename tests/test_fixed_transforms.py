@@ -139,7 +139,7 @@ def test_a_scans_zero_is_an_identity_control(spec, identity):
 @pytest.mark.slow
 def test_a_scan_runs_as_a_sweep_whose_zero_is_the_control(workdir):
     r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=rotate_by", "transform.angle=90,0,45",
-                 "data.n_traj=300", "discriminator.max_steps=6", "-m"], workdir)
+                 "data.n_traj=300", "discriminator.max_steps=6", "hydra/launcher=basic", "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/quick/table.csv")
     assert [t for (_, _, t) in table] == ["rot0_z", "rot45_z", "rot90_z"]  # in the scan's order

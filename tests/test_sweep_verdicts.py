@@ -22,7 +22,8 @@ SIZES = ["data.n_traj=5000", "data.splits.train=0.45", "data.splits.val=0.1", "d
 pytestmark = pytest.mark.slow
 
 
-def test_billiard_without_gravity(workdir):
+def test_billiard_without_gravity(fresh_workdir):
+    workdir = fresh_workdir  # from nothing, as the README's first command runs
     r = run_cli(["-m", "symsweep", "+experiment=quick", *SIZES, "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/quick/table.csv")

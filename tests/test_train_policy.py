@@ -149,8 +149,10 @@ def test_tiny_uav_sweep_with_a_trained_policy_end_to_end(workdir):
                  "train.hyperparams.n_steps=64", "train.hyperparams.batch_size=128"], workdir)
     assert r.returncode == 0, r.stderr[-3000:]
     assert (workdir / "data/policies/uav_rl.zip").is_file()
+    # In-process (the basic launcher): the experiment's joblib launcher, and a rollout pool inside
+    # one of its jobs, are tested by test_uav_wind.py's tiny sweep.
     r = run_cli(["-m", "symsweep", "+experiment=uav_wind", "transform=identity,rotate_z", "data.n_traj=300",
-                 "discriminator.max_steps=9", "-m"], workdir)
+                 "discriminator.max_steps=9", "hydra/launcher=basic", "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/uav_wind/table.csv")
     assert {(p, t) for (_, p, t) in table} >= {(p, t) for p in ("random", "rl") for t in ("identity", "rotate_z")}

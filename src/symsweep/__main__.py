@@ -30,13 +30,16 @@ def app(cfg: DictConfig) -> dict:
     hc = HydraConfig.get()
     multirun = hc.mode == RunMode.MULTIRUN
     try:
+        # The cell is resolved (and so checked) before MLflow is touched: a bad transform, schema
+        # or device fails here without creating a tracking store or an experiment for it.
+        spec = resolve_cell(cfg)
         info = sweep_info(hc.sweep.dir) if multirun else {}
         if info:
             where = Where(Tracker(info["tracking_uri"]), info["experiment_id"], info["parent_run_id"])
         else:
             tracker = Tracker(tracking_uri(cfg.mlflow.tracking_uri))
             where = Where(tracker, tracker.ensure_experiment(cfg.experiment_name, Path(cfg.mlflow.artifact_root)), None)
-        summaries = run_cell(resolve_cell(cfg), where)
+        summaries = run_cell(spec, where)
         for s in summaries:
             acc = f"{100 * s.accuracy:.1f}%" if s.accuracy is not None else "n/a"
             print(f"[symsweep] {s.name}: {s.verdict} ({acc}, {s.status})", flush=True)
