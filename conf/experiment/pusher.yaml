@@ -12,7 +12,13 @@ defaults:
 
 experiment_name: pusher
 data:
-  n_traj: 5000            # per policy (the paper used 10k, 32k and 10k); 100 steps at 20 Hz
+  # Per policy (the paper used 10k, 32k and 10k); 100 steps at 20 Hz. 10,000 gives each cell
+  # 4,000 test trajectories, which "symmetric" needs in a sweep this size: Holm over its 44
+  # cells and their matched re-runs asks the first symmetric cell's equivalence p for about
+  # 0.025 / 50, which at 2,000 a cell at chance misses about one time in five (rl2's identity
+  # read 51.2%, trees 51.9, inconclusive, at 5,000), and at 4,000 about one in 400. The
+  # discriminators' budgets are in steps, so only the rollouts cost more.
+  n_traj: 10000
 
 hydra:
   sweeper:
