@@ -18,12 +18,13 @@ from symsweep.groups import (
     TRANSLATION,
     Group,
     element,
-    escnn_gspace,
     frame_from_tag,
     frame_tag,
     generate,
+    refutations,
     summarise_group,
 )
+from symsweep.gspaces import escnn_gspace
 from symsweep.schema import Frame
 from symsweep.verdict import ASYMMETRIC as A
 from symsweep.verdict import SYMMETRIC as S
@@ -141,6 +142,39 @@ def test_a_planted_contradiction_is_flagged_with_the_cells_involved():
     # every offset symmetric, one fixed offset broken
     s = summarise_group("b", "r", "", PLANE, [("translate_x", S, .5), ("shift0.25_x", A, .8)])
     assert len(s.contradictions) == 1 and "shift0.25_x" in s.contradictions[0]
+
+
+def test_a_symmetric_cell_that_another_cell_refutes_on_its_own_is_named():
+    """rotate symmetric bounds every fixed rotation at 0.5 + 2 x margin, c4 bounds c2 (= c4 twice)
+    at the same: a reading above that refutes the symmetric cell. A contradiction that needs two
+    generators (c4 and reflect_x against mirror45) refutes neither, since either may be wrong."""
+    # the retrained pusher rl1 at 10,000 trajectories: rotate 52.0 (trees) with C8 at 62.6
+    found = refutations(PLANE, [("rotate", S, .52), ("c3", A, .623), ("c8", A, .626), ("c4", S, .5)])
+    assert list(found) == ["rotate"] and found["rotate"].startswith("c3 reads 62.3%, above the 60%")
+    assert refutations(PLANE, [("rotate", S, .51), ("c3", A, .558)]) == {}  # a strain, within 60%
+    assert list(refutations(PLANE, [("c4", S, .5), ("c2", A, .65)])) == ["c4"]
+    assert refutations(PLANE, [("c4", S, .5), ("reflect_x", S, .5), ("mirror45_z", A, .7)]) == {}
+    assert refutations(PLANE, [("c4", S, .5), ("c3", A, .9)]) == {}  # c3 is not in C4
+    assert refutations(PLANE, [("rotate", U, .5), ("c3", A, .9)]) == {}  # only a symmetric claim is refuted
+
+
+def test_the_report_turns_a_refuted_symmetric_row_underpowered_and_says_why():
+    from symsweep.results import Row
+    from symsweep.stages.group_summary import refute
+
+    def row(transform, verdict, acc, trees):
+        return Row("pusher", "rl1", transform, acc, acc - .01, acc + .01, .5, verdict, 4000, 0.0, 1, .5, "",
+                   trees_accuracy=trees)
+
+    rows = [row("identity", S, .49, .5), row("rotate", S, .48, .52), row("c8", A, .626, .607), row("c4", S, .5, .5)]
+    refute(rows, {"pusher": PLANE})
+    assert [r.verdict for r in rows] == [S, U, A, S]
+    assert rows[1].refuted_by == "c8 reads 62.6%, above the 60% that rotate symmetric allows it"
+    assert rows[0].refuted_by == rows[3].refuted_by == ""
+    # an env whose frame was never recorded is left alone
+    rows = [row("rotate", S, .48, .52), row("c8", A, .626, .607)]
+    refute(rows, {})
+    assert rows[0].verdict == S
 
 
 def test_a_small_violation_within_the_composed_margins_is_a_strain_not_a_contradiction():

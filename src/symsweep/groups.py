@@ -337,6 +337,32 @@ def summarise_group(env: str, policy: str, mode: str, frame: Frame,
     return summary
 
 
+def refutations(frame: Frame, cells: list[tuple[str, str, float]], margin: float = 0.05) -> dict[str, str]:
+    """The symmetric cells whose claim another cell refutes on its own: name -> the reason.
+
+    A contradiction in :func:`summarise_group` may need several symmetric generators, and then
+    it cannot say which of them is wrong. A symmetric cell whose *own* group holds an element
+    read asymmetric beyond the bound that cell alone guarantees (:func:`guaranteed_bound`) is
+    refuted without that ambiguity: the general rotation read symmetric bounds every fixed
+    rotation at 0.5 + 2 x margin, so a C3 read above that proves the rotation cell missed a
+    difference that exists. Its discriminators lacked the power the verdict claimed.
+    ``cells`` is as for :func:`summarise_group`."""
+    placed = [element(name, frame, verdict, acc) for name, verdict, acc in cells]
+    broken = [e for e in placed if e.verdict == ASYMMETRIC and e.kind in (ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS)]
+    out: dict[str, str] = {}
+    for s in placed:
+        if s.verdict != SYMMETRIC or s.kind not in (ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS):
+            continue
+        group = generate([s])
+        for e in broken:
+            bound = guaranteed_bound(e, group, [s], margin) if group.contains(e) else 1.0
+            if e.accuracy > bound:
+                out[s.name] = (f"{e.name} reads {100 * e.accuracy:.1f}%, above the {100 * bound:.0f}% that "
+                               f"{s.name} symmetric allows it")
+                break
+    return out
+
+
 def _translation_contradictions(summary: GroupSummary, placed: list[Element], margin: float) -> None:
     """Symmetric under every offset along an axis, yet broken at one of them (beyond the
     twice-the-margin bound a random family gives each of its members: a strain within it)."""
@@ -350,39 +376,3 @@ def _translation_contradictions(summary: GroupSummary, placed: list[Element], ma
                         f"({100 * e.accuracy:.1f}%), but {whole.name} (every offset along {e.axis}) reads symmetric")
                 (summary.contradictions if e.accuracy > bound else summary.strains).append(
                     f"{said} (its margin allows {100 * bound:.0f}%)")
-
-
-def _radians(turn: Fraction) -> str:
-    """A mirror line's angle as escnn's ``axis`` argument: an expression in np.pi."""
-    half = Fraction(turn * 2)  # of pi
-    if half == 0:
-        return "0.0"
-    num, den = half.numerator, half.denominator
-    return ("np.pi" if num == 1 else f"{num}*np.pi") + (f"/{den}" if den != 1 else "")
-
-
-def escnn_gspace(group: Group, frame: Frame) -> str:
-    """The escnn ``gspaces`` constructor whose group is ``group`` acting on the frame.
-
-    escnn's mirror argument ``axis`` is the mirror line's angle in radians (default pi/2: the
-    mirror that negates x, our ``reflect_x``); within a D_N every line k*pi/N from it is
-    equivalent, so the default is used whenever the group has that line. In 3d escnn turns
-    about z; a frame that turns about another axis needs escnn's ``adjoint`` argument, which
-    this names rather than guesses. A 1d frame has no escnn gspace."""
-    if frame.dim == 1:
-        return ""
-    three = frame.dim == 3
-    if three and frame.rotation_axis != "z":
-        return f"(escnn turns about z; this frame turns about {frame.rotation_axis}: pass an adjoint)"
-    n = -1 if group.n == INF else int(group.n)
-    if group.mirror is None:
-        if n == 1:
-            return "trivialOnR3()" if three else "trivialOnR2()"
-        return f"rot2dOnR3(n={n})" if three else f"rot2dOnR2(N={n})"
-    lines = [Fraction(1, 4)] if n == -1 else [(group.mirror + Fraction(k, 2 * n)) % Fraction(1, 2) for k in range(n)]
-    line = Fraction(1, 4) if Fraction(1, 4) in lines or n == -1 else min(lines)
-    axis = "" if line == Fraction(1, 4) else f"axis={_radians(line)}"
-    if n == 1:
-        return f"mirOnR3({axis})" if three else f"flip2dOnR2({axis})"
-    args = ", ".join(a for a in (f"n={n}" if three else f"N={n}", axis) if a)
-    return f"conicalOnR3({args})" if three else f"flipRot2dOnR2({args})"

@@ -40,6 +40,7 @@ class Row:
     planted_rarity: float = float("nan")  # the smallest planted violation detected (NaN: none)
     planted_required: float = float("nan")  # what "symmetric" needed (NaN: no planted control)
     test: str = "observational"  # the test mode (config group ``test``): a row per mode
+    refuted_by: str = ""  # why a cell that read symmetric is underpowered: another cell refutes it
 
     @property
     def policy_label(self) -> str:

@@ -39,9 +39,9 @@ from symsweep.groups import (
     ROTATION,
     Group,
     element,
-    escnn_gspace,
     generate,
 )
+from symsweep.gspaces import escnn_gspace
 from symsweep.schema import Schema
 from symsweep.schema_parse import parse_schema
 from symsweep.store import atomic_path

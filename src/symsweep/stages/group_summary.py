@@ -20,11 +20,12 @@ from collections import defaultdict
 from pathlib import Path
 
 from symsweep import tables
-from symsweep.groups import GroupSummary, escnn_gspace, frame_from_tag, summarise_group
+from symsweep.groups import GroupSummary, frame_from_tag, refutations, summarise_group
+from symsweep.gspaces import escnn_gspace
 from symsweep.results import Row
 from symsweep.schema import Frame
 from symsweep.tracking import ENV, FRAME
-from symsweep.verdict import CONFOUNDED, FAILED
+from symsweep.verdict import CONFOUNDED, FAILED, UNDERPOWERED
 
 log = logging.getLogger(__name__)
 
@@ -59,6 +60,21 @@ def _answers(rows: list[Row]) -> dict[tuple[str, str, str], dict[str, Row]]:
         if current is None or (current.verdict == CONFOUNDED and "@" in r.transform):
             out[(r.env, r.policy, r.test)][base] = r
     return out
+
+
+def refute(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> None:
+    """Turn each symmetric row that another row refutes (:func:`symsweep.groups.refutations`)
+    into ``underpowered``, saying why in ``refuted_by``: never a "symmetric" the sweep's own
+    cells disprove. Rows of an env with no recorded frame are left as they are."""
+    for (env, _policy, _mode), answers in _answers(rows).items():
+        if env not in frames:
+            continue
+        found = refutations(frames[env], [(r.transform, r.verdict, _best(r)) for r in answers.values()], margin)
+        for r in answers.values():
+            if r.transform in found:
+                r.verdict, r.refuted_by = UNDERPOWERED, found[r.transform]
+                log.warning("%s/%s/%s: symmetric refuted, now underpowered: %s", r.env, r.policy, r.transform,
+                            found[r.transform])
 
 
 def group_summaries(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[GroupSummary]:

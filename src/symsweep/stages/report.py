@@ -28,7 +28,7 @@ from symsweep.errors import SymsweepError
 from symsweep.plots import heatmap
 from symsweep.results import Row
 from symsweep.spec import MODES, OBSERVATIONAL, VerdictSpec
-from symsweep.stages.group_summary import frames_of, write_groups
+from symsweep.stages.group_summary import frames_of, refute, write_groups
 from symsweep.stages.scans import write_scans
 from symsweep.store import atomic_path
 from symsweep.tracking import (
@@ -106,7 +106,8 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
 
     Each row is decided again here, after Holm's correction across every row of the sweep
     (the family the report names): a sweep of twenty cells tests twenty hypotheses, and its
-    "asymmetric" and "symmetric" verdicts must hold for the table as a whole."""
+    "asymmetric" and "symmetric" verdicts must hold for the table as a whole. Then a symmetric
+    row that another row refutes becomes underpowered (:func:`~symsweep.stages.group_summary.refute`)."""
     groups: dict[tuple[str, str, str, str], list] = defaultdict(list)
     for r in _latest_per_cell(children):
         t = r.data.tags
@@ -130,6 +131,8 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
         rows.append(_pooled((env, policy, transform), ok, rule, mode))
         rules.append(rule)
     _correct_for_sweep(rows, rules)
+    live = [rule for rule in rules if rule is not None]
+    refute(rows, frames_of(children), live[0].margin if live else 0.05)
     rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy, MODES.index(r.test) if r.test in MODES else 9))
     return rows
 
