@@ -15,7 +15,10 @@ defaults:
 
 experiment_name: scan_billiard
 data:
-  n_traj: 5000
+  # As the quick sweep's: at 5,000 (2,000 test) Holm over 42 cells left the identity control
+  # rot0_z and mirror0_z inconclusive (trees 52.2 and 52.3%); training is counted in steps,
+  # so 10,000 costs only the (cheap) rollout.
+  n_traj: 10000
 report:
   closure: true
 
