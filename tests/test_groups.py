@@ -156,6 +156,7 @@ def test_a_symmetric_cell_that_another_cell_refutes_on_its_own_is_named():
     assert refutations(PLANE, [("c4", S, .5), ("reflect_x", S, .5), ("mirror45_z", A, .7)]) == {}
     assert refutations(PLANE, [("c4", S, .5), ("c3", A, .9)]) == {}  # c3 is not in C4
     assert refutations(PLANE, [("rotate", U, .5), ("c3", A, .9)]) == {}  # only a symmetric claim is refuted
+    assert refutations(PLANE, [("rotate", S, .5), ("reflect_x", A, .9)]) == {}  # a mirror is not in SO(2)
 
 
 def test_the_report_turns_a_refuted_symmetric_row_underpowered_and_says_why():

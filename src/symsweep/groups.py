@@ -346,12 +346,17 @@ def refutations(frame: Frame, cells: list[tuple[str, str, float]], margin: float
     refuted without that ambiguity: the general rotation read symmetric bounds every fixed
     rotation at 0.5 + 2 x margin, so a C3 read above that proves the rotation cell missed a
     difference that exists. Its discriminators lacked the power the verdict claimed.
-    ``cells`` is as for :func:`summarise_group`."""
+
+    Only rotations are judged, where the bound is proven: a fixed rotation bounds its powers
+    along their shortest word, and the random angle bounds every fixed rotation at twice its
+    margin. A mirror alone generates nothing to refute it by, and for the all-mirrors family
+    the average over mirrors is not mirror-invariant, so the bound on a fixed mirror is not
+    its own claim alone. ``cells`` is as for :func:`summarise_group`."""
     placed = [element(name, frame, verdict, acc) for name, verdict, acc in cells]
-    broken = [e for e in placed if e.verdict == ASYMMETRIC and e.kind in (ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS)]
+    broken = [e for e in placed if e.verdict == ASYMMETRIC and e.kind == ROTATION]
     out: dict[str, str] = {}
     for s in placed:
-        if s.verdict != SYMMETRIC or s.kind not in (ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS):
+        if s.verdict != SYMMETRIC or s.kind not in (ROTATION, ALL_ROTATIONS):
             continue
         group = generate([s])
         for e in broken:
