@@ -11,15 +11,19 @@ file however the writer died, and a crashed writer's temporaries are cleaned up 
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any, TypeVar
 
 from filelock import FileLock
 
 from symsweep.store import atomic_path
 
 log = logging.getLogger(__name__)
+
+T = TypeVar("T")
 
 
 @contextlib.contextmanager
@@ -56,3 +60,22 @@ def cached_output(
             build(tmp)
         log.info("%s written: %s", what, path)
         return True
+
+
+def cached_json(path: Path, make: Callable[[], Any], read: Callable[[Any], T], what: str = "output") -> T:
+    """:func:`cached_output` for a small JSON result: ``make()`` gives the JSON-able value,
+    ``read`` turns a saved one into the result. A file ``read`` cannot take (damaged, or from
+    an older format: it raises KeyError, TypeError, ValueError...) is rebuilt, not trusted."""
+    def load(p: Path) -> T | None:
+        try:
+            return read(json.loads(Path(p).read_text()))
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return None
+
+    def build(tmp: Path) -> None:
+        tmp.write_text(json.dumps(make()))
+
+    cached_output(path, build, what, is_current=lambda p: load(p) is not None)
+    result = load(path)
+    assert result is not None, f"{path}: just written, yet unreadable"
+    return result

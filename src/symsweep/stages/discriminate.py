@@ -23,7 +23,6 @@ from g s0 and class 1 from g s0', and the identity cell's starts are the same in
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from collections.abc import Callable
@@ -33,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from symsweep.cache import cached_output
+from symsweep.cache import cached_json
 from symsweep.devices import resolve_device
 from symsweep.discriminator import (
     RUNTIME_ONLY,
@@ -242,24 +241,12 @@ def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Label
         return run()
     path = Path(spec.control_cache) / f"{control_key(x, lengths, data, schema, spec)}.json"
 
-    def build(tmp: Path) -> None:
+    def make() -> dict:
         result, name = run()
-        tmp.write_text(json.dumps({"field": name, "result": result.to_dict()}))
+        return {"field": name, "result": result.to_dict()}
 
-    cached_output(path, build, "initial-state control", is_current=lambda p: _read_control(p) is not None)
-    saved = _read_control(path)
-    assert saved is not None, f"{path}: just written, yet unreadable"
-    return saved
-
-
-def _read_control(path: Path) -> tuple[TestResult, str] | None:
-    """A cached control, or None if the file is not one (damaged, or from an older format):
-    the cache then rebuilds it rather than failing the cell."""
-    try:
-        saved = json.loads(path.read_text())
-        return TestResult(**saved["result"]), str(saved["field"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
+    return cached_json(path, make, lambda saved: (TestResult(**saved["result"]), str(saved["field"])),
+                       "initial-state control")
 
 
 def initial_state_control(

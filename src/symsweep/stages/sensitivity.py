@@ -19,7 +19,6 @@ sweep that share a source share it.
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from dataclasses import asdict
@@ -27,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symsweep.cache import cached_output
+from symsweep.cache import cached_json
 from symsweep.discriminator import RUNTIME_ONLY
 from symsweep.discriminator_inputs import feature_names, padded_features
 from symsweep.labelled import TEST, TRAIN, VAL, Labelled
@@ -115,29 +114,16 @@ def ensure_sensitivity(sens: SensitivitySpec, test: TestSpec, rollout_file: Path
     counts = matched_counts(like) if like is not None else None
     path = sens.directory / f"{sensitivity_key(sens, test, counts)}.json"
 
-    def build(tmp: Path) -> None:
+    def make() -> dict:
         labelled = ensure_labelled(sens.labels, rollout_file, rollout_key)
         data = read_labelled(labelled, sens.labels.schema)
         if counts is not None:
             data = subsample(data, counts, rng_for(test.seed, "plant", "subsample"))
         found = planted_control(data, sens.labels.schema, test, sens)
-        tmp.write_text(json.dumps({"feature": found.feature, "tried": {str(r): p for r, p in found.tried.items()}}))
+        return {"feature": found.feature, "tried": {str(r): p for r, p in found.tried.items()}}
 
-    def read(p: Path) -> Sensitivity | None:
-        return _read_sensitivity(p, sens.required, test.verdict.alpha)
-
-    cached_output(path, build, "planted-violation control", is_current=lambda p: read(p) is not None)
-    found = read(path)
-    assert found is not None, f"{path}: just written, yet unreadable"
-    return found
-
-
-def _read_sensitivity(path: Path, required: float, alpha: float) -> Sensitivity | None:
-    """A cached control, or None if the file is not one (damaged, or from an older format):
-    the cache then rebuilds it rather than failing every cell of the source."""
-    try:
-        saved = json.loads(path.read_text())
-        return Sensitivity(required=required, alpha=alpha,
+    def read(saved: dict) -> Sensitivity:
+        return Sensitivity(required=sens.required, alpha=test.verdict.alpha,
                            tried={float(r): float(p) for r, p in saved["tried"].items()}, feature=str(saved["feature"]))
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        return None
+
+    return cached_json(path, make, read, "planted-violation control")
