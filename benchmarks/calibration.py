@@ -29,13 +29,13 @@ from scipy.stats import binomtest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 
-from symsweep.discriminator_inputs import padded_features  # noqa: E402
-from symsweep.seeding import rng_for  # noqa: E402
 from symsweep.stages.discriminate import run_tests, score_cell  # noqa: E402
 from symsweep.stages.rollout import ensure_trajectories  # noqa: E402
 from symsweep.stages.sensitivity import plant  # noqa: E402
 from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E402
-from symsweep.systems import resolve_cell  # noqa: E402
+from symsweep.sweep.systems import resolve_cell  # noqa: E402
+from symsweep.util.seeding import rng_for  # noqa: E402
+from symsweep.verdicts.inputs import padded_features  # noqa: E402
 from tests.helpers.config import compose_config  # noqa: E402
 
 

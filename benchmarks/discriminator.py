@@ -4,10 +4,10 @@ What it measures
 ----------------
 Two numbers, side by side in one run, on the same in-memory random tensors:
 
-(a) **training loop** -- :func:`symsweep.discriminator.train` itself, called with a
-    :class:`~symsweep.discriminator.DiscriminatorConfig` whose step budget is ``--epochs``
+(a) **training loop** -- :func:`symsweep.verdicts.discriminator.train` itself, called with a
+    :class:`~symsweep.verdicts.discriminator.DiscriminatorConfig` whose step budget is ``--epochs``
     epochs' worth of batches (``min_steps = max_steps``, one validation per epoch's worth of
-    steps), ``batch_size=128`` and ``num_threads=--threads``, on :class:`~symsweep.discriminator.Split` objects built with
+    steps), ``batch_size=128`` and ``num_threads=--threads``, on :class:`~symsweep.verdicts.discriminator.Split` objects built with
     ``Split.from_numpy`` from random features and random 0/1 labels. A separate validation
     split of 10% the size is passed too, because ``train`` evaluates it (the untrained model
     once, then once per epoch's worth of steps). Only
@@ -23,7 +23,7 @@ Two numbers, side by side in one run, on the same in-memory random tensors:
     same number of epochs. Gradients are reset with ``zero_grad(set_to_none=True)`` each
     batch, as in the real loop, so neither side pays for gradient accumulation.
 
-(c) **the paper's model, bare** -- :class:`~symsweep.discriminator.GRUDiscriminator`'s
+(c) **the paper's model, bare** -- :class:`~symsweep.verdicts.discriminator.GRUDiscriminator`'s
     forward, the BCE loss, ``.backward()`` and the same fused Adam step, on batches sliced in
     order from the same training split: the model with no loop around it (no shuffling, no
     gathering, no validation, no snapshots).
@@ -65,9 +65,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from symsweep.devices import resolve_device
-from symsweep.discriminator import DiscriminatorConfig, GRUDiscriminator, Split, train
-from symsweep.errors import ConfigError
+from symsweep.util.errors import ConfigError
+from symsweep.verdicts.devices import resolve_device
+from symsweep.verdicts.discriminator import DiscriminatorConfig, GRUDiscriminator, Split, train
 
 BATCH_SIZE = 128
 EMBED_DIM = 8
@@ -92,7 +92,7 @@ def sync(device: torch.device) -> None:
 def time_training(
     train_split: Split, val_split: Split, epochs: int, threads: int, seed: int
 ) -> float:
-    """Seconds for one whole ``symsweep.discriminator.train`` call."""
+    """Seconds for one whole ``symsweep.verdicts.discriminator.train`` call."""
     per_epoch = math.ceil(len(train_split) / BATCH_SIZE)
     cfg = DiscriminatorConfig(
         embed_dim=EMBED_DIM,
@@ -209,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     model_rate = steps / statistics.median(model_s)
     ratio = loop_rate / bare_rate
     print(
-        f"training loop (symsweep.discriminator.train): {loop_rate:,.0f} sequence-steps/s (median)"
+        f"training loop (symsweep.verdicts.discriminator.train): {loop_rate:,.0f} sequence-steps/s (median)"
     )
     print(
         f"bare nn.GRU forward+backward:                 {bare_rate:,.0f} sequence-steps/s (median)"

@@ -4,14 +4,14 @@ What it measures
 ----------------
 For each named cell it loads the cell's labelled dataset (made, with its rollout, if missing:
 the same files a sweep caches under ``data/``), builds the fed features exactly as the sweep
-does (:func:`symsweep.discriminator_inputs.padded_features`, train-split standardisation),
+does (:func:`symsweep.verdicts.inputs.padded_features`, train-split standardisation),
 and for each schedule trains the trajectory discriminator once with the cell's training seed
 and scores the held-out test split. Only the trajectory test is timed (not the initial-state
 control). ``*@matched`` cells use the matched subset the sweep's re-run uses.
 
 * ``old``: the epoch loop symsweep used before the step schedule (copied below from the
   project's own history: at most 60 epochs, patience 12 epochs, lr 3e-3, batch 128).
-* ``new``: :class:`~symsweep.discriminator.DiscriminatorConfig`'s defaults, which are
+* ``new``: :class:`~symsweep.verdicts.discriminator.DiscriminatorConfig`'s defaults, which are
   ``conf/discriminator/gru.yaml``'s.
 * any other name in ``VARIANTS``: the new loop with those fields changed (the experiment
   that chose the defaults).
@@ -37,8 +37,13 @@ from dataclasses import replace
 import torch
 from torch import nn
 
-from symsweep.cell import _labelled
-from symsweep.discriminator import (
+from symsweep.data.labelled import TEST, TRAIN, VAL
+from symsweep.stages.matching import matched_subset
+from symsweep.sweep.cell import _labelled
+from symsweep.sweep.grid import expand
+from symsweep.sweep.systems import resolve_cell
+from symsweep.util.seeding import derive_seed
+from symsweep.verdicts.discriminator import (
     DiscriminatorConfig,
     GRUDiscriminator,
     History,
@@ -47,12 +52,7 @@ from symsweep.discriminator import (
     _loss_correct,
     train,
 )
-from symsweep.discriminator_inputs import feature_groups, gru_inputs, padded_features
-from symsweep.labelled import TEST, TRAIN, VAL
-from symsweep.seeding import derive_seed
-from symsweep.stages.matching import matched_subset
-from symsweep.sweep import expand
-from symsweep.systems import resolve_cell
+from symsweep.verdicts.inputs import feature_groups, gru_inputs, padded_features
 
 BASE = ["data.rollout_workers=1", "discriminator.num_threads=1"]
 BILLIARD = ["+experiment=quick", "env=billiard", "policy=random"]

@@ -28,15 +28,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 
-from symsweep.discriminator_inputs import padded_features  # noqa: E402
-from symsweep.labelled import TEST  # noqa: E402
-from symsweep.seeding import derive_seed, rng_for  # noqa: E402
+from symsweep.data.labelled import TEST  # noqa: E402
 from symsweep.stages.discriminate import gru_scores, outcome, trees_scores  # noqa: E402
 from symsweep.stages.matching import matched_subset  # noqa: E402
 from symsweep.stages.rollout import ensure_trajectories  # noqa: E402
 from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E402
-from symsweep.systems import resolve_cell  # noqa: E402
-from symsweep.two_sample import bonferroni_min  # noqa: E402
+from symsweep.sweep.systems import resolve_cell  # noqa: E402
+from symsweep.util.seeding import derive_seed, rng_for  # noqa: E402
+from symsweep.verdicts.inputs import padded_features  # noqa: E402
+from symsweep.verdicts.two_sample import bonferroni_min  # noqa: E402
 from tests.helpers.config import compose_config  # noqa: E402
 
 DRAWS, TARGET = 40, 0.8

@@ -28,7 +28,7 @@ from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.policies.random import GaussianPolicy
 from symsweep.stages.simulate import simulate
 from symsweep.stages.workers import rollout, rollout_pool
-from symsweep.systems import system
+from symsweep.sweep.systems import system
 
 STD = [3.0, 3.0, 1.0, 0.5]
 ALTITUDE = (400.0, 500.0)  # high enough not to land

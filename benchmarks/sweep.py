@@ -21,7 +21,7 @@ What each side does
     ``torch.utils.data.DataLoader`` (batch 128, shuffled), for a fixed number of epochs, with
     no validation and no early stopping, and scores the test split once. Its verdict is the
     paper's rule on that accuracy: the binomial interval inside 0.5 +- margin is symmetric,
-    p < alpha asymmetric, else inconclusive (``symsweep.verdict.decide``). It is timed from
+    p < alpha asymmetric, else inconclusive (``symsweep.verdicts.rule.decide``). It is timed from
     reading the first file to the last verdict. It has no trees, no controls, no MLflow.
 
 The epoch count is the smallest fixed one at which the naive verdicts match symsweep's
@@ -70,13 +70,13 @@ sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 
 from timed_sweep import TimedSweep  # noqa: E402 (beside this script)
 
-from symsweep.discriminator_inputs import padded_features  # noqa: E402
-from symsweep.labelled import TEST, TRAIN, Labelled  # noqa: E402
+from symsweep.data.labelled import TEST, TRAIN, Labelled  # noqa: E402
 from symsweep.stages.matching import matched_subset  # noqa: E402
 from symsweep.stages.rollout import ensure_trajectories  # noqa: E402
 from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E402
-from symsweep.systems import resolve_cell  # noqa: E402
-from symsweep.verdict import ASYMMETRIC, CONFOUNDED, decide  # noqa: E402
+from symsweep.sweep.systems import resolve_cell  # noqa: E402
+from symsweep.verdicts.inputs import padded_features  # noqa: E402
+from symsweep.verdicts.rule import ASYMMETRIC, CONFOUNDED, decide  # noqa: E402
 from tests.helpers.config import compose_config  # noqa: E402
 
 TRANSFORMS = ("identity", "c2", "c3", "c4", "c8", "rotate", "reflect_x", "reflect_y", "translate_x")

@@ -93,4 +93,4 @@ hydra:
     dir: multirun/${experiment_name}/${now:%Y-%m-%d_%H-%M-%S}
   callbacks:
     symsweep:
-      _target_: symsweep.callbacks.SweepCallback
+      _target_: symsweep.sweep.callbacks.SweepCallback

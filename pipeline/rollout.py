@@ -7,10 +7,10 @@ The config is resolved here, at the edge; the stage functions take the typed spe
 
 import sys
 
-from symsweep.cli import run
 from symsweep.stages.rollout import ensure_trajectories
-from symsweep.sweep import expand
-from symsweep.systems import resolve_source
+from symsweep.sweep.grid import expand
+from symsweep.sweep.systems import resolve_source
+from symsweep.util.cli import run
 
 
 def main(argv: list[str]) -> int:

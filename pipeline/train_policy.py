@@ -5,8 +5,8 @@
 
 import sys
 
-from symsweep.cli import run
 from symsweep.train import main
+from symsweep.util.cli import run
 
 if __name__ == "__main__":
     run(main, sys.argv[1:])

@@ -7,11 +7,11 @@ The rollouts come from the rollout stage (this stage's DVC dependency); a missin
 
 import sys
 
-from symsweep.cli import run
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.transform import ensure_labelled
-from symsweep.sweep import expand
-from symsweep.systems import resolve_cell
+from symsweep.sweep.grid import expand
+from symsweep.sweep.systems import resolve_cell
+from symsweep.util.cli import run
 
 
 def main(argv: list[str]) -> int:

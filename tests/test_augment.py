@@ -11,7 +11,7 @@ import yaml
 from symsweep.canonical.augment import AugmentedReplayBuffer
 from symsweep.envs.billiard import BilliardSim
 from symsweep.envs.gym_wrapper import SimEnv
-from symsweep.sweep import config_dir
+from symsweep.sweep.grid import config_dir
 
 
 @pytest.mark.parametrize("algo", ["SAC", "TD3"])

@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from symsweep.seeding import file_hash
+from symsweep.util.seeding import file_hash
 from tests.helpers.cli import read_table, run_cli
 
 pytestmark = pytest.mark.slow
@@ -138,7 +138,7 @@ def test_schema_help_prints_a_skeleton(workdir):
     assert r.returncode == 0, r.stderr
     assert "obs_1: [-0.07, 0.07]" in r.stdout
     spec = yaml.safe_load(r.stdout)
-    from symsweep.schema_parse import parse_schema
+    from symsweep.schema.parse import parse_schema
 
     assert [f.columns for f in parse_schema(spec["schema"]).fields] == [("obs_0",), ("obs_1",), ("action_0",)]
     missing = run_cli(["-m", "symsweep.schema", "NoSuchEnv-v0"], workdir)
@@ -152,7 +152,7 @@ def test_discrete_env_with_variable_lengths(workdir):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/cartpole/table.csv")
     assert {t for (_, _, t) in table} == {"identity", "reflect_x"}
-    from symsweep.store import read_trajectories
+    from symsweep.data.store import read_trajectories
 
     (rollout,) = (workdir / "data/rollouts/cartpole/random").glob("*.parquet")
     trajs = read_trajectories(rollout, ["obs_0", "action_0"])
@@ -162,7 +162,7 @@ def test_discrete_env_with_variable_lengths(workdir):
 
 def test_missing_env_package_is_named():
     from symsweep.envs.gymnasium_sim import GymnasiumSim
-    from symsweep.errors import SchemaError
+    from symsweep.util.errors import SchemaError
 
     with pytest.raises(SchemaError, match=r"needs the Python package 'no_such_envs_pkg': pip install no_such_envs_pkg"):
         GymnasiumSim(id="no_such_envs_pkg/Thing-v0", imports=["no_such_envs_pkg"])

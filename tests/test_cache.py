@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from symsweep.cache import cached_output
+from symsweep.data.cache import cached_output
 
 
 def _build_slowly(path: str, log: str) -> bool:

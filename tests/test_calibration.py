@@ -21,7 +21,7 @@ from scipy.stats import binom
 from symsweep.stages.discriminate import run_tests
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.transform import ensure_labelled, read_labelled
-from symsweep.systems import resolve_cell
+from symsweep.sweep.systems import resolve_cell
 from tests.helpers.config import compose_config
 
 pytestmark = pytest.mark.slow

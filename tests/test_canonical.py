@@ -16,10 +16,10 @@ from symsweep.envs.billiard import BilliardSim
 from symsweep.envs.gym_wrapper import SimEnv
 from symsweep.envs.uav_wind import STATE_COLUMNS as UAV_COLUMNS
 from symsweep.envs.uav_wind import UAVWindSim
-from symsweep.errors import ConfigError, SymsweepError
-from symsweep.groups import INF, element_name
-from symsweep.sweep import config_dir
+from symsweep.groups.algebra import INF, element_name
+from symsweep.sweep.grid import config_dir
 from symsweep.transforms import parse_transform
+from symsweep.util.errors import ConfigError, SymsweepError
 
 
 def env_schema(*names: str) -> dict:

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from symsweep.errors import ConfigError, SchemaError
+from symsweep.util.errors import ConfigError, SchemaError
 from tests.helpers.config import compose_config
 
 TINY = ["train.total_timesteps=512", "train.n_envs=4", "train.hyperparams.n_steps=64",
@@ -18,7 +18,7 @@ TINY = ["train.total_timesteps=512", "train.n_envs=4", "train.hyperparams.n_step
 def test_the_canonical_uav_policy_is_equivariant_and_the_plain_one_is_not(tmp_path):
     from symsweep.canonical.groupfile import load
     from symsweep.policies.sb3 import SB3Policy
-    from symsweep.systems import make_sim
+    from symsweep.sweep.systems import make_sim
     from symsweep.train import train_from_config
 
     out = train_from_config(compose_config("+train=uav_rl_canonical", f"paths.data={tmp_path}", *TINY))

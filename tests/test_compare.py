@@ -8,7 +8,7 @@ import math
 import pytest
 
 from symsweep.compare import diff
-from symsweep.results import Row
+from symsweep.tracking.results import Row
 
 
 def _row(transform: str, acc: float, verdict: str, half: float = 0.02, policy: str = "random") -> Row:

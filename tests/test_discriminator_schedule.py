@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from symsweep.discriminator import DiscriminatorConfig, History, Split, train
+from symsweep.verdicts.discriminator import DiscriminatorConfig, History, Split, train
 
 
 def _split(rng: np.random.Generator, n: int, T: int = 8, F: int = 3, separable: bool = False) -> Split:
@@ -97,7 +97,7 @@ def test_learned_rule_edges():
 
 
 def test_crop_windows_lie_inside_each_trajectory():
-    from symsweep.discriminator import crop_batch, crop_windows
+    from symsweep.verdicts.discriminator import crop_batch, crop_windows
 
     lengths = torch.tensor([1, 2, 5, 9, 10, 10])
     mask = torch.arange(10)[None, :] < lengths[:, None]
@@ -134,7 +134,7 @@ def test_crop_default_reproduces_the_old_losses_and_crop_changes_them():
 
 
 def test_diffs_are_the_exact_step_differences():
-    from symsweep.discriminator_inputs import with_diffs
+    from symsweep.verdicts.inputs import with_diffs
 
     rng = np.random.default_rng(7)
     x = rng.standard_normal((4, 6, 3)).astype(np.float32)
@@ -150,7 +150,7 @@ def test_diffs_are_the_exact_step_differences():
 
 
 def test_static_features_are_the_per_trajectory_constants():
-    from symsweep.discriminator_inputs import gru_inputs, static_features
+    from symsweep.verdicts.inputs import gru_inputs, static_features
 
     rng = np.random.default_rng(8)
     x = rng.standard_normal((5, 7, 4))

@@ -12,8 +12,13 @@ import pytest
 import torch
 from scipy.stats import beta
 
-from symsweep.devices import resolve_device
-from symsweep.discriminator import (
+from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled
+from symsweep.data.trajectories import Trajectories
+from symsweep.stages.discriminate import accuracy_test, gru_scores
+from symsweep.stages.spec import VerdictSpec
+from symsweep.util.errors import ConfigError
+from symsweep.verdicts.devices import resolve_device
+from symsweep.verdicts.discriminator import (
     BUDGET,
     DECIDED,
     NO_DATA,
@@ -24,11 +29,6 @@ from symsweep.discriminator import (
     predict_logits,
     train,
 )
-from symsweep.errors import ConfigError
-from symsweep.labelled import TEST, TRAIN, VAL, Labelled
-from symsweep.spec import VerdictSpec
-from symsweep.stages.discriminate import accuracy_test, gru_scores
-from symsweep.trajectories import Trajectories
 
 GPU = torch.cuda.is_available()
 

@@ -7,13 +7,13 @@ import yaml
 
 from symsweep.canonical.groupfile import load
 from symsweep.canonical.rule import Canonicaliser
-from symsweep.errors import ConfigError
 from symsweep.export import group_file
-from symsweep.groups import summarise_group
-from symsweep.schema import Frame
-from symsweep.sweep import config_dir
-from symsweep.verdict import ASYMMETRIC as A
-from symsweep.verdict import SYMMETRIC as S
+from symsweep.groups.algebra import summarise_group
+from symsweep.schema.fields import Frame
+from symsweep.sweep.grid import config_dir
+from symsweep.util.errors import ConfigError
+from symsweep.verdicts.rule import ASYMMETRIC as A
+from symsweep.verdicts.rule import SYMMETRIC as S
 
 PLANE = Frame(dim=2, axes=("x", "y"))
 SPACE = Frame(dim=3, axes=("x", "y", "z"))

@@ -8,7 +8,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from symsweep.groups import (
+from symsweep.groups.algebra import (
     ALL_MIRRORS,
     ALL_ROTATIONS,
     INF,
@@ -24,11 +24,11 @@ from symsweep.groups import (
     refutations,
     summarise_group,
 )
-from symsweep.gspaces import escnn_gspace
-from symsweep.schema import Frame
-from symsweep.verdict import ASYMMETRIC as A
-from symsweep.verdict import SYMMETRIC as S
-from symsweep.verdict import UNDERPOWERED as U
+from symsweep.groups.gspaces import escnn_gspace
+from symsweep.schema.fields import Frame
+from symsweep.verdicts.rule import ASYMMETRIC as A
+from symsweep.verdicts.rule import SYMMETRIC as S
+from symsweep.verdicts.rule import UNDERPOWERED as U
 
 PLANE = Frame(dim=2, axes=("x", "y"))
 SPACE = Frame(dim=3, axes=("x", "y", "z"))
@@ -51,7 +51,7 @@ def test_each_fixed_element_is_placed_exactly(name, kind, degrees):
 
 def test_the_placed_element_is_the_matrix_the_transform_applies():
     """Cross-check against the transform's own matrices, not against the same formula."""
-    from symsweep.schema import Schema
+    from symsweep.schema.fields import Schema
     from symsweep.transforms import parse_transform
 
     for name in ("c3", "c8+reflect_x", "mirror30_z", "rot-45_z+mirror10_z", "c6+c4"):
@@ -160,8 +160,8 @@ def test_a_symmetric_cell_that_another_cell_refutes_on_its_own_is_named():
 
 
 def test_the_report_turns_a_refuted_symmetric_row_underpowered_and_says_why():
-    from symsweep.results import Row
     from symsweep.stages.group_summary import refute
+    from symsweep.tracking.results import Row
 
     def row(transform, verdict, acc, trees):
         return Row("pusher", "rl1", transform, acc, acc - .01, acc + .01, .5, verdict, 4000, 0.0, 1, .5, "",
@@ -189,7 +189,7 @@ def test_a_small_violation_within_the_composed_margins_is_a_strain_not_a_contrad
     # the bound grows with the word length, counted by a breadth-first search over the group
     gens = [element("c8", PLANE), element("reflect_y", PLANE)]
     g = generate(gens)
-    from symsweep.groups import word_lengths
+    from symsweep.groups.algebra import word_lengths
 
     words = word_lengths(g, gens)
     assert len(words) == 16 and max(words.values()) == 5  # D8 in c8 and a mirror: r^4 is the farthest rotation
@@ -198,7 +198,7 @@ def test_a_small_violation_within_the_composed_margins_is_a_strain_not_a_contrad
 
 
 def test_composition_is_the_product_of_the_matrices():
-    from symsweep.groups import compose
+    from symsweep.groups.algebra import compose
 
     def matrix(kind, turn):
         a = 2 * np.pi * float(turn)
@@ -251,7 +251,7 @@ def test_the_escnn_constructor_builds_the_group(group, frame, constructor, order
 
 
 def _row(transform: str, accuracy: float, verdict: str, env: str = "billiard"):
-    from symsweep.results import Row
+    from symsweep.tracking.results import Row
 
     return Row(env, "random", transform, accuracy, accuracy - 0.02, accuracy + 0.02, 0.5, verdict, 2000, 0.0, 1, 0.5, "")
 
@@ -327,8 +327,8 @@ def test_closure_runs_the_predicted_elements_as_cells_of_the_same_sweep(workdir)
 
 @pytest.mark.parametrize(("experiment", "extra"), [("scan_billiard", []), ("scan_pusher", []), ("scan_uav", ["rotate_z"])])
 def test_the_scan_experiments_sweep_every_5_degrees_and_the_four_mirror_lines(experiment, extra):
-    from symsweep.sweep import expand
-    from symsweep.systems import validate
+    from symsweep.sweep.grid import expand
+    from symsweep.sweep.systems import validate
 
     cfgs = expand([f"+experiment={experiment}"])
     specs = [c.transform.spec for c in cfgs]
@@ -342,7 +342,7 @@ def test_every_sweep_runs_on_the_closure_sweeper():
     """The sweeper is Hydra's basic one with a closure round: check it is the one configured."""
     from hydra import compose, initialize_config_dir
 
-    from symsweep.sweep import config_dir
+    from symsweep.sweep.grid import config_dir
 
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
         cfg = compose("config", overrides=["+experiment=quick"], return_hydra_config=True)

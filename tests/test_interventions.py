@@ -10,17 +10,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from symsweep.discriminator import DiscriminatorConfig
-from symsweep.discriminator_inputs import padded_features
+from symsweep.data.labelled import TEST, Labelled
 from symsweep.envs.billiard import BilliardSim
 from symsweep.envs.gymnasium_sim import GymnasiumSim
 from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.envs.uav_wind import UAVWindSim
-from symsweep.errors import SchemaError
-from symsweep.labelled import TEST, Labelled
-from symsweep.results import Row
-from symsweep.seeding import rng_for
-from symsweep.spec import INTERVENTIONAL, REPLAY, InterventionSpec, TestSpec, VerdictSpec
 from symsweep.stages.discriminate import (
     cached_initial_state_control,
     control_key,
@@ -29,9 +23,15 @@ from symsweep.stages.discriminate import (
 from symsweep.stages.intervene import intervene
 from symsweep.stages.report import to_csv, to_markdown
 from symsweep.stages.simulate import Starts, run_batch
+from symsweep.stages.spec import INTERVENTIONAL, REPLAY, InterventionSpec, TestSpec, VerdictSpec
 from symsweep.stages.workers import rollout
-from symsweep.systems import make_schema, resolve_cell, system, validate
+from symsweep.sweep.systems import make_schema, resolve_cell, system, validate
+from symsweep.tracking.results import Row
 from symsweep.transforms import parse_transform
+from symsweep.util.errors import SchemaError
+from symsweep.util.seeding import rng_for
+from symsweep.verdicts.discriminator import DiscriminatorConfig
+from symsweep.verdicts.inputs import padded_features
 from tests.helpers.config import compose_config
 
 
@@ -352,8 +352,8 @@ def test_a_sweep_over_the_three_modes_through_the_cli(tmp_path):
 
 def test_holm_runs_over_each_test_mode_apart():
     """A mode's verdicts must not weaken because other modes were swept beside it."""
-    from symsweep.spec import VerdictSpec
     from symsweep.stages.report import _correct_for_sweep
+    from symsweep.stages.spec import VerdictSpec
 
     def row(test: str, transform: str, p_eq: float) -> Row:
         r = Row("billiard", "random", transform, 0.5, 0.48, 0.52, 1.0, "", 2000, 0.0, 1, 0.5, "", test=test,

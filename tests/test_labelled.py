@@ -8,17 +8,17 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from symsweep.data.labelled import TEST, TRAIN, VAL
+from symsweep.data.store import read_trajectories, write_trajectories
+from symsweep.data.trajectories import Trajectories
 from symsweep.envs.billiard import BilliardSim
-from symsweep.errors import DataError
-from symsweep.labelled import TEST, TRAIN, VAL
 from symsweep.policies.random import GaussianPolicy
-from symsweep.schema_parse import parse_schema
-from symsweep.seeding import rng_for
+from symsweep.schema.parse import parse_schema
 from symsweep.stages.simulate import simulate
 from symsweep.stages.transform import label_and_transform, read_labelled
-from symsweep.store import read_trajectories, write_trajectories
-from symsweep.trajectories import Trajectories
 from symsweep.transforms import parse_transform
+from symsweep.util.errors import DataError
+from symsweep.util.seeding import rng_for
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "env" / "billiard.yaml"
 SCHEMA = parse_schema(OmegaConf.load(CONF).schema)

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from symsweep.labelled import Labelled
-from symsweep.schema_parse import parse_schema
+from symsweep.data.labelled import Labelled
+from symsweep.data.trajectories import Trajectories
+from symsweep.schema.parse import parse_schema
 from symsweep.stages.matching import in_support, matched_subset
-from symsweep.trajectories import Trajectories
 
 SCHEMA = parse_schema({
     "frame": {"dim": "2d", "axes": ["x", "y"], "bounds": {"x": [-1, 1], "y": [-1, 1]}, "anchor": "pos"},

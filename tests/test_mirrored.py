@@ -1,4 +1,4 @@
-"""Paths from mirrored starts (symsweep.mirrored): exact for an equivariant closed loop, and the
+"""Paths from mirrored starts (symsweep.sweep.mirrored): exact for an equivariant closed loop, and the
 picture written by evaluate."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from symsweep.errors import SchemaError
-from symsweep.mirrored import mirrored_paths
+from symsweep.sweep.mirrored import mirrored_paths
+from symsweep.util.errors import SchemaError
 from tests.helpers.config import compose_config
 
 

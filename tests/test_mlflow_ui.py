@@ -16,7 +16,7 @@ import pytest
 from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
 
-from symsweep.verdict import VERDICT_CODES
+from symsweep.verdicts.rule import VERDICT_CODES
 from tests.helpers.cli import read_table, run_cli
 from tests.helpers.mlflow_server import ADMIN, PASSWORD, mlflow_server
 

@@ -11,10 +11,10 @@ import pytest
 import torch
 
 from symsweep.envs.pusher import STATE_COLUMNS, PusherSim
-from symsweep.errors import ConfigError
 from symsweep.policies.extractors import PusherFeatures
 from symsweep.policies.push_expert import PushExpert
 from symsweep.policies.random import GaussianPolicy
+from symsweep.util.errors import ConfigError
 from tests.helpers.pusher_group import D4, g_act, g_obs, rot
 
 

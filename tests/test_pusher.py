@@ -23,9 +23,9 @@ from gymnasium.utils.env_checker import check_env
 
 import symsweep.envs  # noqa: F401 - registers symsweep/Pusher-v0
 from symsweep.envs.pusher import STATE_COLUMNS, PusherSim, PusherState
-from symsweep.schema import wrap_angle
+from symsweep.schema.fields import wrap_angle
 from symsweep.stages.workers import rollout
-from symsweep.systems import system
+from symsweep.sweep.systems import system
 from tests.helpers.pusher_group import COL, D4, g_act, g_obs, rot
 
 TOL = 1e-9
@@ -167,8 +167,8 @@ def test_schema_transforms_columns_as_the_physics_does(pusher):
     from hydra import compose, initialize_config_dir
 
     from symsweep.stages.rollout import check_columns
-    from symsweep.sweep import config_dir
-    from symsweep.systems import make_schema, make_sim
+    from symsweep.sweep.grid import config_dir
+    from symsweep.sweep.systems import make_schema, make_sim
     from symsweep.transforms import parse_transform
 
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):

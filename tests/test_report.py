@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from symsweep.stages.report import CONTRACT, collate, to_csv, to_latex, to_markdown
-from symsweep.tracking import Tracker
+from symsweep.tracking.runs import Tracker
 
 
 @pytest.fixture

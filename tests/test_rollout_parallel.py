@@ -11,17 +11,17 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-from symsweep.containers import plain
+from symsweep.data.store import read_trajectories
 from symsweep.envs.billiard import BilliardSim
 from symsweep.policies.random import GaussianPolicy
-from symsweep.seeding import file_hash, rng_for
 from symsweep.stages import rollout as stage
 from symsweep.stages.rollout import ensure_rollout
 from symsweep.stages.simulate import batch_sizes, simulate, simulate_rollout
 from symsweep.stages.workers import rollout
-from symsweep.store import read_trajectories
-from symsweep.sweep import config_dir
-from symsweep.systems import make_policy, make_sim, resolve_source, rollout_key, system
+from symsweep.sweep.grid import config_dir
+from symsweep.sweep.systems import make_policy, make_sim, resolve_source, rollout_key, system
+from symsweep.util.containers import plain
+from symsweep.util.seeding import file_hash, rng_for
 
 # A small UAV rollout with early ends (low starts and wild climb-rate commands fly some into
 # the ground) and episodes that reach the horizon; 5 batches of 9 or 8 (a pool of 2 gets 3 + 2).

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from hydra import compose, initialize_config_dir
 
-from symsweep.sweep import config_dir
+from symsweep.sweep.grid import config_dir
 from tests.helpers.cli import read_table, run_cli
 
 TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6"]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import csv
 import math
 
-from symsweep.results import Row
 from symsweep.stages.scans import scan_families, write_scans
+from symsweep.tracking.results import Row
 
 
 def row(transform: str, accuracy: float, verdict: str, policy: str = "random") -> Row:

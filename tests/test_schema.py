@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
-from symsweep.errors import SchemaError
-from symsweep.schema_parse import parse_schema
+from symsweep.schema.parse import parse_schema
+from symsweep.util.errors import SchemaError
 
 
 def base_2d():
@@ -168,8 +168,8 @@ def test_omegaconf_input_accepted():
 def test_1d_frame_reflects_and_translates_but_never_rotates():
     import numpy as np
 
-    from symsweep.errors import TransformError
     from symsweep.transforms import parse_transform
+    from symsweep.util.errors import TransformError
 
     spec = {
         "frame": {"dim": "1d", "axes": ["x"], "bounds": {"x": [-1.0, 1.0]}, "anchor": "pos", "origin": {"x": 0.25}},

@@ -6,7 +6,7 @@ import json
 
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.sensitivity import ensure_sensitivity
-from symsweep.systems import resolve_cell
+from symsweep.sweep.systems import resolve_cell
 from tests.helpers.config import compose_config
 
 SMALL = ["data.n_traj=300", "env.sim.horizon=16", "data.rollout_workers=1", "control.initial_state=false",

@@ -12,15 +12,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symsweep.errors import DataError
-from symsweep.store import (
+from symsweep.data.store import (
     META_KEY,
     atomic_path,
     read_metadata,
     read_trajectories,
     write_trajectories,
 )
-from symsweep.trajectories import Trajectories
+from symsweep.data.trajectories import Trajectories
+from symsweep.util.errors import DataError
 
 COLS = ["x0", "y0", "vx0"]
 
@@ -301,7 +301,7 @@ def test_failed_write_trajectories_leaves_no_file(tmp_path):
 
 
 def test_atomic_path_removes_temporaries_of_dead_writers(tmp_path):
-    from symsweep.store import atomic_path
+    from symsweep.data.store import atomic_path
 
     target = tmp_path / "x.parquet"
     orphan = tmp_path / ".x.parquet.999999999.tmp"  # no such pid

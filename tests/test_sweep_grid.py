@@ -1,6 +1,6 @@
 """symsweep's grid expansion is Hydra's basic sweeper's, checked against the sweeper itself.
 
-``symsweep.sweep`` re-states the expansion on Hydra's public override parser so that the
+``symsweep.sweep.grid`` re-states the expansion on Hydra's public override parser so that the
 package never imports ``hydra._internal``. This test does import it, on purpose: if a Hydra
 release changes how the basic sweeper expands a grid, it fails here, loudly, instead of the
 callback validating a different grid from the one the launcher runs.
@@ -13,7 +13,7 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 
-from symsweep.sweep import job_overrides
+from symsweep.sweep.grid import job_overrides
 
 GRIDS = [
     ({}, ["transform=c4"]),

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from mlflow.exceptions import MlflowException
 
-from symsweep.containers import flatten
-from symsweep.tracking import Tracker, display_name
-from symsweep.verdict import VERDICT_CODES
+from symsweep.tracking.runs import Tracker, display_name
+from symsweep.util.containers import flatten
+from symsweep.verdicts.rule import VERDICT_CODES
 
 
 def test_flatten_keeps_every_leaf_under_a_dotted_key():

@@ -9,7 +9,7 @@ import pytest
 
 from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.envs.vec_env import BatchedVecEnv
-from symsweep.errors import SchemaError
+from symsweep.util.errors import SchemaError
 from tests.helpers.config import compose_config
 
 _cfg = compose_config
@@ -72,7 +72,7 @@ def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp
     import tempfile
 
     from symsweep.policies.sb3 import SB3Policy
-    from symsweep.systems import make_sim
+    from symsweep.sweep.systems import make_sim
     from symsweep.train import train_from_config as train_policy
 
     overrides = ["+train=uav_rl", f"paths.data={tmp_path}", "train.total_timesteps=512", "train.n_envs=4",
@@ -113,7 +113,7 @@ def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp
 
 
 def test_policy_file_and_its_statistics_are_inputs_of_the_cell(tmp_path):
-    from symsweep.systems import input_files
+    from symsweep.sweep.systems import input_files
 
     cfg = _cfg("env=uav_wind", "policy=rl_uav", f"paths.data={tmp_path}")
     assert [p.name for p in input_files(cfg)] == ["uav_rl.zip", "uav_rl.vecnormalize.pkl", "uav_rl.canonical.yaml"]
@@ -129,7 +129,7 @@ def test_unknown_algorithm_and_missing_recipe_are_clear_errors(tmp_path):
 
 
 def test_random_policy_does_not_feed_fields_it_never_observes():
-    from symsweep.systems import make_schema
+    from symsweep.sweep.systems import make_schema
 
     cfg = _cfg("env=uav_wind", "policy=random_uav")
     fed = {f.name for f in make_schema(cfg.env, cfg.policy).fed_fields}
@@ -253,7 +253,7 @@ def test_demonstrations_refuse_a_simulator_whose_episodes_end_early():
     """CartPole falls over within a few dozen random steps: cloning past that would be wrong."""
     from symsweep.policies.random import GaussianPolicy
     from symsweep.stages.pretrain import demonstrations
-    from symsweep.systems import make_sim
+    from symsweep.sweep.systems import make_sim
 
     sim = make_sim(_cfg("env=cartpole").env)
     with pytest.raises(SchemaError, match="fixed-length episodes"):

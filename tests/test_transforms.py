@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symsweep.errors import SchemaError, TransformError
-from symsweep.schema import wrap_angle
-from symsweep.schema_parse import parse_schema
+from symsweep.schema.fields import wrap_angle
+from symsweep.schema.parse import parse_schema
 from symsweep.transforms import parse_transform
+from symsweep.util.errors import SchemaError, TransformError
 
 SETTINGS = settings(max_examples=60, deadline=None)
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.stats import binom
 
-from symsweep.summary_discriminator import summarise
-from symsweep.two_sample import auc_test, bonferroni_min, equivalence_p, holm, tail_test
-from symsweep.verdict import ASYMMETRIC, INCONCLUSIVE, SYMMETRIC, UNDERPOWERED, cell_verdict
+from symsweep.verdicts.rule import ASYMMETRIC, INCONCLUSIVE, SYMMETRIC, UNDERPOWERED, cell_verdict
+from symsweep.verdicts.summary_discriminator import summarise
+from symsweep.verdicts.two_sample import auc_test, bonferroni_min, equivalence_p, holm, tail_test
 
 
 def _null(rng, n=400):

@@ -203,7 +203,7 @@ def test_tiny_uav_sweep_end_to_end(workdir):
     assert {("uav_wind", "random", t) for t in ("identity", "rotate_x", "reflect_z")} <= set(table)
     assert all(row["verdict"] != "failed" for row in table.values())
     (rollout,) = (workdir / "data/rollouts/uav_wind/random").glob("*.parquet")
-    from symsweep.store import read_trajectories
+    from symsweep.data.store import read_trajectories
 
     trajs = read_trajectories(rollout, ["x", "battery"])
     assert np.all(
@@ -214,10 +214,10 @@ def test_tiny_uav_sweep_end_to_end(workdir):
 def test_uav_schema_refuses_rotations_it_cannot_apply():
     from hydra import compose, initialize_config_dir
 
-    from symsweep.errors import TransformError
-    from symsweep.sweep import config_dir
-    from symsweep.systems import make_schema
+    from symsweep.sweep.grid import config_dir
+    from symsweep.sweep.systems import make_schema
     from symsweep.transforms import parse_transform
+    from symsweep.util.errors import TransformError
 
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
         base = make_schema(compose("config", overrides=["env=uav_wind"]).env)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symsweep.verdict import (
+from symsweep.verdicts.rule import (
     ASYMMETRIC,
     INCONCLUSIVE,
     SYMMETRIC,

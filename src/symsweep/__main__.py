@@ -15,12 +15,12 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from symsweep.callbacks import sweep_info
-from symsweep.cell import Where, run_cell
-from symsweep.errors import SymsweepError
-from symsweep.sweep import config_dir
-from symsweep.systems import cell_key, cell_name, pool_key, resolve_cell
-from symsweep.tracking import PARENT_TAG, Tracker, cell_tags, tracking_uri
+from symsweep.sweep.callbacks import sweep_info
+from symsweep.sweep.cell import Where, run_cell
+from symsweep.sweep.grid import config_dir
+from symsweep.sweep.systems import cell_key, cell_name, pool_key, resolve_cell
+from symsweep.tracking.runs import PARENT_TAG, Tracker, cell_tags, tracking_uri
+from symsweep.util.errors import SymsweepError
 
 log = logging.getLogger("symsweep")
 

@@ -24,13 +24,13 @@ from pathlib import Path
 
 from rich.console import Console
 
-from symsweep import tables
-from symsweep.cli import run
-from symsweep.errors import SymsweepError
-from symsweep.results import Row
 from symsweep.stages.report import collate
-from symsweep.tracking import Tracker, tracking_uri
+from symsweep.tracking import tables
+from symsweep.tracking.results import Row
+from symsweep.tracking.runs import Tracker, tracking_uri
 from symsweep.transforms import sort_key
+from symsweep.util.cli import run
+from symsweep.util.errors import SymsweepError
 
 COLUMNS = ("env", "policy", "transform", "change", "baseline_verdict", "candidate_verdict",
            "baseline_accuracy", "candidate_accuracy", "delta", "threshold")

@@ -9,7 +9,7 @@ independent of the sweep's data. Means come with a 95% interval (Wilson for rate
 otherwise). Writes ``outputs/<experiment>/policies.{md,csv}``; ``training.png``, the trained
 policies' curves from their records; and with ``evaluate.mirror=reflect_x`` (any fixed mirror
 or half turn) ``mirrored_<env>.png``, each policy's paths from ``evaluate.n_paths`` starts and
-from their mirror images (:mod:`symsweep.mirrored`).
+from their mirror images (:mod:`symsweep.sweep.mirrored`).
 """
 
 from __future__ import annotations
@@ -23,15 +23,15 @@ import numpy as np
 from omegaconf import DictConfig
 from rich.console import Console
 
-from symsweep import plots, tables
-from symsweep.cli import run
-from symsweep.mirrored import mirrored_paths
-from symsweep.seeding import rng_for
 from symsweep.stages.simulate import simulate_rollout
-from symsweep.sweep import expand, hydra_context
-from symsweep.systems import make_policy, make_sim
+from symsweep.sweep.grid import expand, hydra_context
+from symsweep.sweep.mirrored import mirrored_paths
+from symsweep.sweep.systems import make_policy, make_sim
+from symsweep.tracking import plots, tables
 from symsweep.train import ensure_policies
-from symsweep.verdict import wilson_interval
+from symsweep.util.cli import run
+from symsweep.util.seeding import rng_for
+from symsweep.verdicts.rule import wilson_interval
 
 
 def _summary(values: np.ndarray) -> tuple[float, float, float]:

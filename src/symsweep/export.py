@@ -23,13 +23,13 @@ from typing import Any
 import yaml
 
 from symsweep.canonical.groupfile import GroupFile, build, dump
-from symsweep.cli import run
-from symsweep.errors import ConfigError, SymsweepError
-from symsweep.groups import GroupSummary
-from symsweep.spec import OBSERVATIONAL
+from symsweep.groups.algebra import GroupSummary
 from symsweep.stages.group_summary import frames_of, group_summaries
 from symsweep.stages.report import collate_runs
-from symsweep.tracking import ENV, POLICY, TEST_MODE, Tracker, tracking_uri
+from symsweep.stages.spec import OBSERVATIONAL
+from symsweep.tracking.runs import ENV, POLICY, TEST_MODE, Tracker, tracking_uri
+from symsweep.util.cli import run
+from symsweep.util.errors import ConfigError, SymsweepError
 
 
 def group_file(summary: GroupSummary, schema_spec: dict[str, Any], source: dict[str, Any]) -> GroupFile:

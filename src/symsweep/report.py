@@ -7,9 +7,9 @@ import os
 import sys
 from pathlib import Path
 
-from symsweep.cli import run
 from symsweep.stages.report import write_report
-from symsweep.tracking import Tracker, tracking_uri
+from symsweep.tracking.runs import Tracker, tracking_uri
+from symsweep.util.cli import run
 
 
 def main(argv: list[str]) -> int:

@@ -1,7 +1,7 @@
 """``python -m symsweep.train +train=<recipe> [overrides]``: train a policy (see stages/train_policy).
 
 This is the train stage's edge: a recipe's config (``conf/train/<name>.yaml``) becomes a
-:class:`~symsweep.spec.TrainSpec` here, and nowhere below. It also trains, before a sweep
+:class:`~symsweep.stages.spec.TrainSpec` here, and nowhere below. It also trains, before a sweep
 starts, the policies a sweep's cells name by recipe but that are missing.
 """
 
@@ -17,14 +17,14 @@ from pathlib import Path
 from hydra import compose
 from omegaconf import DictConfig
 
-from symsweep.cli import run
-from symsweep.containers import plain
-from symsweep.errors import SchemaError
-from symsweep.seeding import content_hash, file_hash
-from symsweep.spec import PretrainSpec, TrainSpec
+from symsweep.stages.spec import PretrainSpec, TrainSpec
 from symsweep.stages.train_policy import policy_files, train_policy
-from symsweep.sweep import config_dir, hydra_context
-from symsweep.systems import build_policy, build_sim
+from symsweep.sweep.grid import config_dir, hydra_context
+from symsweep.sweep.systems import build_policy, build_sim
+from symsweep.util.cli import run
+from symsweep.util.containers import plain
+from symsweep.util.errors import SchemaError
+from symsweep.util.seeding import content_hash, file_hash
 
 log = logging.getLogger(__name__)
 

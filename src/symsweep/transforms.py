@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symsweep.errors import TransformError
-from symsweep.schema import PLANE_AXES, Frame, Schema
+from symsweep.schema.fields import PLANE_AXES, Frame, Schema
+from symsweep.util.errors import TransformError
 
 _TOKEN = re.compile(r"^(?:(identity)|c(\d+)(?:_(\w+))?|rotate(?:_(\w+))?|reflect_(\w+)|translate_(\w+))$")
 _NUMBER = r"(-?\d+(?:\.\d+)?)"

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 
-from symsweep.sweep import config_dir
+from symsweep.sweep.grid import config_dir
 
 
 def compose_config(*overrides: str) -> DictConfig:

@@ -28,8 +28,8 @@ from stable_baselines3.common.buffers import ReplayBuffer
 
 from symsweep.canonical.groupfile import load, parse
 from symsweep.canonical.rule import Canonicaliser
-from symsweep.errors import ConfigError
-from symsweep.groups import INF
+from symsweep.groups.algebra import INF
+from symsweep.util.errors import ConfigError
 
 
 class AugmentedReplayBuffer(ReplayBuffer):

@@ -26,7 +26,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from symsweep.canonical.groupfile import load, parse
 from symsweep.canonical.rule import Canonicaliser
-from symsweep.errors import ConfigError
+from symsweep.util.errors import ConfigError
 
 
 def canonicaliser_from(group: Mapping[str, Any] | str | Path, obs_columns: Sequence[str],

@@ -13,7 +13,7 @@ the sweep that found it::
     source: {experiment: quick, env: billiard, policy: random, mode: observational}  # optional
     evidence: {symmetric: [...], broken: [...]}                # optional, not read
 
-The group is always what the generators generate (:func:`symsweep.groups.generate`); the
+The group is always what the generators generate (:func:`symsweep.groups.algebra.generate`); the
 ``group`` entry is a statement a reader can check, and a hand-written file whose statement
 disagrees with its generators is refused, naming the file and key. Only elements about the
 frame's rotation axis (rotations and mirrors, fixed or all of them) can be generators:
@@ -29,9 +29,8 @@ from typing import Any
 
 import yaml
 
-from symsweep.containers import plain
-from symsweep.errors import ConfigError, TransformError
-from symsweep.groups import (
+from symsweep.data.store import atomic_path
+from symsweep.groups.algebra import (
     ALL_MIRRORS,
     ALL_ROTATIONS,
     INF,
@@ -41,11 +40,12 @@ from symsweep.groups import (
     element,
     generate,
 )
-from symsweep.gspaces import escnn_gspace
-from symsweep.schema import Schema
-from symsweep.schema_parse import parse_schema
-from symsweep.store import atomic_path
+from symsweep.groups.gspaces import escnn_gspace
+from symsweep.schema.fields import Schema
+from symsweep.schema.parse import parse_schema
 from symsweep.transforms import parse_transform
+from symsweep.util.containers import plain
+from symsweep.util.errors import ConfigError, TransformError
 
 VERSION = 1
 PLACEABLE = (ROTATION, MIRROR, ALL_ROTATIONS, ALL_MIRRORS)

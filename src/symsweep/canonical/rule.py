@@ -43,9 +43,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from symsweep.canonical.groupfile import GroupFile
-from symsweep.errors import ConfigError
-from symsweep.groups import INF
-from symsweep.schema import ANGLE_KINDS, PLANE_AXES, Field
+from symsweep.groups.algebra import INF
+from symsweep.schema.fields import ANGLE_KINDS, PLANE_AXES, Field
+from symsweep.util.errors import ConfigError
 
 #: Below this in-plane length a reference decides nothing, and the next one is used.
 TOL = 1e-12

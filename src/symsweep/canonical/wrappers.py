@@ -25,7 +25,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from symsweep.canonical.groupfile import GroupFile, load
 from symsweep.canonical.rule import Canonicaliser
-from symsweep.errors import ConfigError
+from symsweep.util.errors import ConfigError
 
 
 def _columns(env: Any, obs_columns, action_columns) -> tuple[list[str], list[str]]:

@@ -19,7 +19,7 @@ import numpy as np
 
 from symsweep.envs.base import BatchedSim
 from symsweep.envs.reset_hooks import resolve_hook
-from symsweep.errors import SchemaError
+from symsweep.util.errors import SchemaError
 
 
 def make_env(env_id: str, kwargs: dict[str, Any] | None = None, imports: tuple[str, ...] = ()) -> gym.Env:

@@ -22,7 +22,7 @@ import numpy as np
 import pybullet as p
 
 from symsweep.envs.base import BatchedSim
-from symsweep.schema import wrap_angle
+from symsweep.schema.fields import wrap_angle
 
 STATE_COLUMNS = (
     "q1", "q2", "dq1", "dq2", "tip_x", "tip_y",

@@ -22,7 +22,7 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
-from symsweep.errors import SchemaError
+from symsweep.util.errors import SchemaError
 
 #: ``hook(env, obs, rng) -> obs``
 ResetHook = Callable[[gym.Env, np.ndarray, np.random.Generator], np.ndarray]

@@ -40,7 +40,7 @@ from symsweep.canonical.extractor import canonical_tensor
 from symsweep.canonical.groupfile import build
 from symsweep.canonical.rule import Canonicaliser
 from symsweep.envs.pusher import STATE_COLUMNS
-from symsweep.errors import ConfigError
+from symsweep.util.errors import ConfigError
 
 _I = {name: i for i, name in enumerate(STATE_COLUMNS)}
 
@@ -111,7 +111,9 @@ class PusherFeatures(BaseFeaturesExtractor):
 def pusher_canonicaliser(generators: str) -> Canonicaliser:
     """The canonical rule of the group ``generators`` (comma-separated transform specs) on the
     pusher's schema, read from conf/env/pusher.yaml so that it is the one the sweeps use."""
-    from symsweep.sweep import config_dir  # lazy: the extractor is unpickled in rollout workers
+    from symsweep.sweep.grid import (
+        config_dir,  # lazy: the extractor is unpickled in rollout workers
+    )
 
     schema = yaml.safe_load((config_dir() / "env" / "pusher.yaml").read_text())["schema"]
     specs = [g.strip() for g in generators.split(",") if g.strip()]

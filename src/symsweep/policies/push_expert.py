@@ -32,7 +32,7 @@ import numpy as np
 
 from symsweep.envs.pusher import PusherSim
 from symsweep.policies.base import Policy
-from symsweep.schema import wrap_angle
+from symsweep.schema.fields import wrap_angle
 
 
 class PushExpert(Policy):

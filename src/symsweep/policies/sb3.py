@@ -25,9 +25,9 @@ import numpy as np
 import torch
 
 from symsweep.envs.base import BatchedSim
-from symsweep.errors import DataError
 from symsweep.policies.base import Policy
-from symsweep.seeding import file_hash
+from symsweep.util.errors import DataError
+from symsweep.util.seeding import file_hash
 
 log = logging.getLogger(__name__)
 

@@ -14,11 +14,11 @@ from collections.abc import Sequence
 from hydra.core.utils import JobReturn
 from omegaconf import DictConfig
 
-from symsweep.callbacks import sweep_info
 from symsweep.stages.group_summary import closure_cells, frames_of
 from symsweep.stages.report import collate_runs
-from symsweep.systems import mode_of
-from symsweep.tracking import Tracker
+from symsweep.sweep.callbacks import sweep_info
+from symsweep.sweep.systems import mode_of
+from symsweep.tracking.runs import Tracker
 
 log = logging.getLogger(__name__)
 

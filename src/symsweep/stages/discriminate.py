@@ -4,8 +4,8 @@ Two tests run on the same splits:
 
 * the **trajectory test**: the GRU on whole trajectories (the paper's test, whose accuracy is
   the paper's number) and gradient-boosted trees on per-trajectory summaries, each scored by
-  accuracy, AUC and a tail count on the held-out split (:mod:`symsweep.two_sample`); the cell
-  is decided on all six together (:func:`symsweep.verdict.cell_verdict`);
+  accuracy, AUC and a tail count on the held-out split (:mod:`symsweep.verdicts.two_sample`); the cell
+  is decided on all six together (:func:`symsweep.verdicts.rule.cell_verdict`);
 * the **initial-state control**: the GRU on the first step alone. The method is only a
   test of the dynamics when the transform leaves the initial distribution unchanged; if the
   control can tell the starts apart, the verdict is ``confounded``. It runs on all fed fields
@@ -32,9 +32,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from symsweep.cache import cached_json
-from symsweep.devices import resolve_device
-from symsweep.discriminator import (
+from symsweep.data.cache import cached_json
+from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled
+from symsweep.schema.fields import Schema
+from symsweep.stages.spec import OBSERVATIONAL, TestSpec, VerdictSpec
+from symsweep.util.seeding import arrays_hash, derive_seed, rng_for
+from symsweep.verdicts.devices import resolve_device
+from symsweep.verdicts.discriminator import (
     RUNTIME_ONLY,
     DiscriminatorConfig,
     History,
@@ -43,14 +47,8 @@ from symsweep.discriminator import (
     predict_logits,
     train,
 )
-from symsweep.discriminator_inputs import feature_groups, gru_inputs, padded_features
-from symsweep.labelled import TEST, TRAIN, VAL, Labelled
-from symsweep.schema import Schema
-from symsweep.seeding import arrays_hash, derive_seed, rng_for
-from symsweep.spec import OBSERVATIONAL, TestSpec, VerdictSpec
-from symsweep.summary_discriminator import TreesConfig, fit_scores, summarise
-from symsweep.two_sample import ScoreTests, bonferroni_min, equivalence_p, score_tests
-from symsweep.verdict import (
+from symsweep.verdicts.inputs import feature_groups, gru_inputs, padded_features
+from symsweep.verdicts.rule import (
     ASYMMETRIC,
     CONFOUNDED,
     INCONCLUSIVE,
@@ -61,6 +59,8 @@ from symsweep.verdict import (
     equivalence_alpha,
     inside_margin,
 )
+from symsweep.verdicts.summary_discriminator import TreesConfig, fit_scores, summarise
+from symsweep.verdicts.two_sample import ScoreTests, bonferroni_min, equivalence_p, score_tests
 
 log = logging.getLogger(__name__)
 

@@ -1,7 +1,7 @@
 """The report's group summary: ``groups.md`` and ``groups.csv`` under ``outputs/<experiment>/``.
 
 For each (env, policy, test mode) of a sweep, the group its symmetric cells generate
-(:mod:`symsweep.groups`), the elements found broken with their accuracies, the escnn gspace
+(:mod:`symsweep.groups.algebra`), the elements found broken with their accuracies, the escnn gspace
 that builds the group in, the elements the group predicts that no cell tested, and every
 contradiction, a predicted element that a cell found asymmetric. Contradictions are also
 logged as warnings: they mean low power or a bug, and must be seen.
@@ -19,13 +19,13 @@ import logging
 from collections import defaultdict
 from pathlib import Path
 
-from symsweep import tables
-from symsweep.groups import GroupSummary, frame_from_tag, refutations, summarise_group
-from symsweep.gspaces import escnn_gspace
-from symsweep.results import Row
-from symsweep.schema import Frame
-from symsweep.tracking import ENV, FRAME
-from symsweep.verdict import CONFOUNDED, FAILED, UNDERPOWERED
+from symsweep.groups.algebra import GroupSummary, frame_from_tag, refutations, summarise_group
+from symsweep.groups.gspaces import escnn_gspace
+from symsweep.schema.fields import Frame
+from symsweep.tracking import tables
+from symsweep.tracking.results import Row
+from symsweep.tracking.runs import ENV, FRAME
+from symsweep.verdicts.rule import CONFOUNDED, FAILED, UNDERPOWERED
 
 log = logging.getLogger(__name__)
 
@@ -63,7 +63,7 @@ def _answers(rows: list[Row]) -> dict[tuple[str, str, str], dict[str, Row]]:
 
 
 def refute(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> None:
-    """Turn each symmetric row that another row refutes (:func:`symsweep.groups.refutations`)
+    """Turn each symmetric row that another row refutes (:func:`symsweep.groups.algebra.refutations`)
     into ``underpowered``, saying why in ``refuted_by``: never a "symmetric" the sweep's own
     cells disprove. Rows of an env with no recorded frame are left as they are."""
     for (env, _policy, _mode), answers in _answers(rows).items():

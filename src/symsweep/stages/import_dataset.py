@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from symsweep.cache import cached_output
-from symsweep.spec import DatasetSpec
-from symsweep.store import read_trajectories, write_trajectories
-from symsweep.trajectories import Trajectories
+from symsweep.data.cache import cached_output
+from symsweep.data.store import read_trajectories, write_trajectories
+from symsweep.data.trajectories import Trajectories
+from symsweep.stages.spec import DatasetSpec
 
 
 def import_dataset(spec: DatasetSpec) -> Path:

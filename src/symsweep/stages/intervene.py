@@ -31,14 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symsweep.errors import DataError
-from symsweep.labelled import Labelled, split_and_label
-from symsweep.schema import Schema
-from symsweep.seeding import rng_for
-from symsweep.spec import REPLAY, InterventionSpec
+from symsweep.data.labelled import Labelled, split_and_label
+from symsweep.data.trajectories import Trajectories
+from symsweep.schema.fields import Schema
 from symsweep.stages.simulate import Batch, Starts, assemble, batch_sizes, run_batch
-from symsweep.trajectories import Trajectories
+from symsweep.stages.spec import REPLAY, InterventionSpec
 from symsweep.transforms import Transform
+from symsweep.util.errors import DataError
+from symsweep.util.seeding import rng_for
 
 
 @dataclass

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from symsweep.errors import DataError, SchemaError
-from symsweep.labelled import SPLIT_NAMES, TEST, TRAIN, VAL, Labelled
-from symsweep.schema import Schema
-from symsweep.seeding import rng_for
+from symsweep.data.labelled import SPLIT_NAMES, TEST, TRAIN, VAL, Labelled
+from symsweep.schema.fields import Schema
+from symsweep.util.errors import DataError, SchemaError
+from symsweep.util.seeding import rng_for
 
 
 def in_support(data: Labelled, schema: Schema, support: Sequence[Any]) -> np.ndarray:

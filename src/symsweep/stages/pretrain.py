@@ -26,10 +26,10 @@ import torch
 from stable_baselines3.common.policies import ActorCriticPolicy
 
 from symsweep.envs.base import BatchedSim
-from symsweep.errors import SchemaError
 from symsweep.policies.base import Policy
-from symsweep.seeding import derive_seed
-from symsweep.spec import PretrainSpec
+from symsweep.stages.spec import PretrainSpec
+from symsweep.util.errors import SchemaError
+from symsweep.util.seeding import derive_seed
 
 log = logging.getLogger(__name__)
 

@@ -23,15 +23,14 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from symsweep import tables
-from symsweep.errors import SymsweepError
-from symsweep.plots import heatmap
-from symsweep.results import Row
-from symsweep.spec import MODES, OBSERVATIONAL, VerdictSpec
+from symsweep.data.store import atomic_path
 from symsweep.stages.group_summary import frames_of, refute, write_groups
 from symsweep.stages.scans import write_scans
-from symsweep.store import atomic_path
-from symsweep.tracking import (
+from symsweep.stages.spec import MODES, OBSERVATIONAL, VerdictSpec
+from symsweep.tracking import tables
+from symsweep.tracking.plots import heatmap
+from symsweep.tracking.results import Row
+from symsweep.tracking.runs import (
     CELL_KEY,
     COMMAND,
     ENV,
@@ -45,8 +44,8 @@ from symsweep.tracking import (
     ui_path,
 )
 from symsweep.transforms import sort_key
-from symsweep.two_sample import bonferroni_min, equivalence_p, holm
-from symsweep.verdict import (
+from symsweep.util.errors import SymsweepError
+from symsweep.verdicts.rule import (
     CONFOUNDED,
     FAILED,
     INCONCLUSIVE,
@@ -57,6 +56,7 @@ from symsweep.verdict import (
     decide,
     equivalence_alpha,
 )
+from symsweep.verdicts.two_sample import bonferroni_min, equivalence_p, holm
 
 log = logging.getLogger(__name__)
 

@@ -2,9 +2,9 @@
 
 The file is named by a hash of everything that determines its contents (the simulator and
 policy configs, the content of any policy file, the number of trajectories, the batch size and
-the seed; not the number of worker processes; see :func:`symsweep.systems.rollout_key`), so
+the seed; not the number of worker processes; see :func:`symsweep.sweep.systems.rollout_key`), so
 every job of a sweep that needs the same data finds the same file, and a changed policy file
-makes a new one. :func:`symsweep.cache.cached_output` makes sure only one of several
+makes a new one. :func:`symsweep.data.cache.cached_output` makes sure only one of several
 concurrent jobs writes it.
 """
 
@@ -12,13 +12,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from symsweep.cache import cached_output
-from symsweep.errors import SchemaError
-from symsweep.schema import Schema
-from symsweep.spec import DatasetSpec, RolloutSpec, Source
+from symsweep.data.cache import cached_output
+from symsweep.data.store import write_trajectories
+from symsweep.schema.fields import Schema
 from symsweep.stages.import_dataset import import_dataset
+from symsweep.stages.spec import DatasetSpec, RolloutSpec, Source
 from symsweep.stages.workers import rollout
-from symsweep.store import write_trajectories
+from symsweep.util.errors import SchemaError
 
 #: Bumped whenever the same config would give different trajectories (part of the cache key).
 #: 2: batches of equal size, each with its own random stream (so they can run in parallel).

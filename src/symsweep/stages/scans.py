@@ -18,12 +18,12 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
-from symsweep import tables
-from symsweep.plots import scan_plot
-from symsweep.results import Row
-from symsweep.store import atomic_path
+from symsweep.data.store import atomic_path
+from symsweep.tracking import tables
+from symsweep.tracking.plots import scan_plot
+from symsweep.tracking.results import Row
 from symsweep.transforms import scan_point
-from symsweep.verdict import SYMMETRIC
+from symsweep.verdicts.rule import SYMMETRIC
 
 UNITS = {"rot": "angle (degrees)", "mirror": "mirror line angle (degrees)", "shift": "offset"}
 

@@ -26,15 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from symsweep.cache import cached_json
-from symsweep.discriminator import RUNTIME_ONLY
-from symsweep.discriminator_inputs import feature_names, padded_features
-from symsweep.labelled import TEST, TRAIN, VAL, Labelled
-from symsweep.schema import Schema
-from symsweep.seeding import content_hash, rng_for
-from symsweep.spec import SensitivitySpec, TestSpec
+from symsweep.data.cache import cached_json
+from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled
+from symsweep.schema.fields import Schema
 from symsweep.stages.discriminate import Sensitivity, score_cell
+from symsweep.stages.spec import SensitivitySpec, TestSpec
 from symsweep.stages.transform import ensure_labelled, read_labelled
+from symsweep.util.seeding import content_hash, rng_for
+from symsweep.verdicts.discriminator import RUNTIME_ONLY
+from symsweep.verdicts.inputs import feature_names, padded_features
 
 log = logging.getLogger(__name__)
 

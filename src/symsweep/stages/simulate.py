@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from symsweep.data.trajectories import Trajectories
 from symsweep.envs.base import BatchedSim
 from symsweep.policies.base import Policy
-from symsweep.progress import progress_bar
 from symsweep.stages.shared_memory import SharedArray, discard
-from symsweep.trajectories import Trajectories
+from symsweep.util.progress import progress_bar
 
 #: An rng for a whole rollout (its batches draw from it in turn), or one per batch: ``rng(b)``.
 RngSource = np.random.Generator | Callable[[int], np.random.Generator]

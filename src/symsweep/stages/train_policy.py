@@ -41,14 +41,14 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecNormalize
 
-from symsweep.cache import cached_output
+from symsweep.data.cache import cached_output
+from symsweep.data.store import atomic_path
 from symsweep.envs.vec_env import BatchedVecEnv
-from symsweep.errors import SchemaError
 from symsweep.policies.sb3 import canonical_path, normalizer_path
-from symsweep.seeding import derive_seed, file_hash
-from symsweep.spec import TrainSpec
 from symsweep.stages.pretrain import pretrain
-from symsweep.store import atomic_path
+from symsweep.stages.spec import TrainSpec
+from symsweep.util.errors import SchemaError
+from symsweep.util.seeding import derive_seed, file_hash
 
 log = logging.getLogger(__name__)
 

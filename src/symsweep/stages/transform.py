@@ -22,16 +22,16 @@ from pathlib import Path
 
 import numpy as np
 
-from symsweep.cache import cached_output
-from symsweep.errors import DataError
-from symsweep.labelled import Labelled, split_and_label
-from symsweep.schema import Schema
-from symsweep.seeding import content_hash, rng_for
-from symsweep.spec import OBSERVATIONAL, LabelSpec
+from symsweep.data.cache import cached_output
+from symsweep.data.labelled import Labelled, split_and_label
+from symsweep.data.store import read_metadata, read_trajectories, write_trajectories
+from symsweep.data.trajectories import Trajectories
+from symsweep.schema.fields import Schema
 from symsweep.stages.intervene import intervene
-from symsweep.store import read_metadata, read_trajectories, write_trajectories
-from symsweep.trajectories import Trajectories
+from symsweep.stages.spec import OBSERVATIONAL, LabelSpec
 from symsweep.transforms import Transform
+from symsweep.util.errors import DataError
+from symsweep.util.seeding import content_hash, rng_for
 
 
 def label_and_transform(

@@ -19,9 +19,6 @@ from typing import Any
 
 from symsweep.envs.base import BatchedSim
 from symsweep.policies.base import Policy
-from symsweep.progress import progress_bar
-from symsweep.seeding import rng_for
-from symsweep.spec import System
 from symsweep.stages.shared_memory import discard
 from symsweep.stages.simulate import (
     Batch,
@@ -31,6 +28,9 @@ from symsweep.stages.simulate import (
     run_batch,
     simulate_rollout,
 )
+from symsweep.stages.spec import System
+from symsweep.util.progress import progress_bar
+from symsweep.util.seeding import rng_for
 
 log = logging.getLogger(__name__)
 

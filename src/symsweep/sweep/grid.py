@@ -27,9 +27,9 @@ from omegaconf import DictConfig
 
 def config_dir() -> Path:
     """The packaged configs when installed as a wheel, else the repository's ``conf/``."""
-    here = Path(__file__).resolve().parent
-    packaged = here / "conf"
-    return packaged if packaged.is_dir() else here.parents[1] / "conf"
+    package = Path(__file__).resolve().parents[1]  # src/symsweep (this module is sweep/grid.py)
+    packaged = package / "conf"
+    return packaged if packaged.is_dir() else package.parents[1] / "conf"
 
 
 def job_overrides(sweeper_params: dict, cli_overrides: Sequence[str]) -> list[list[str]]:

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from symsweep.errors import SchemaError
+from symsweep.util.errors import SchemaError
 
 KINDS = ("point", "vector", "axial", "angle", "relative_angle", "angular_rate", "scalar", "discrete")
 
@@ -278,11 +278,3 @@ class Schema:
                 )
         return None
 
-
-if __name__ == "__main__":  # `python -m symsweep.schema <env-id>`; imports kept here, as the script needs them alone
-    import sys
-
-    from symsweep.cli import run
-    from symsweep.schema_help import main
-
-    run(main, sys.argv[1:])

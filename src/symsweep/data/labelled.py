@@ -1,7 +1,7 @@
 """A labelled dataset in memory: the trajectories a discriminator learns from, and their splits.
 
 It is the hand-over between the transform stage (which writes it) and the discriminate stage
-(which reads it), so it lives beside :mod:`symsweep.trajectories` rather than inside either
+(which reads it), so it lives beside :mod:`symsweep.data.trajectories` rather than inside either
 stage: neither stage needs to import the other to agree on what a label or a split is.
 """
 
@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symsweep.errors import DataError
-from symsweep.seeding import rng_for
-from symsweep.trajectories import Trajectories
+from symsweep.data.trajectories import Trajectories
+from symsweep.util.errors import DataError
+from symsweep.util.seeding import rng_for
 
 #: Split ids, as stored in a labelled file's ``split`` column.
 TRAIN, VAL, TEST = 0, 1, 2

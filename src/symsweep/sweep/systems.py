@@ -3,7 +3,7 @@
 This is the one module below the entry points that reads a cell's config, and the one place
 that calls ``instantiate``. :func:`validate` checks what can be checked without data (the
 callback runs it on every cell before a sweep starts); :func:`resolve_cell` turns one cell's
-config into the :class:`~symsweep.spec.CellSpec` every stage takes its inputs from. The cache
+config into the :class:`~symsweep.stages.spec.CellSpec` every stage takes its inputs from. The cache
 keys are computed here too, from the same config, so a key always covers everything that
 decides the output it names.
 """
@@ -21,19 +21,15 @@ from hydra.errors import InstantiationException
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from symsweep.containers import flatten, plain
-from symsweep.devices import resolve_device
-from symsweep.discriminator import RUNTIME_ONLY, DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
 from symsweep.envs.gymnasium_sim import GymnasiumSim
 from symsweep.envs.reset_hooks import resolve_hook
-from symsweep.errors import DataError, SchemaError, SymsweepError
 from symsweep.policies.base import Policy
 from symsweep.policies.sb3 import canonical_path, normalizer_path
-from symsweep.schema import Schema
-from symsweep.schema_parse import parse_schema
-from symsweep.seeding import content_hash, file_hash
-from symsweep.spec import (
+from symsweep.schema.fields import Schema
+from symsweep.schema.parse import parse_schema
+from symsweep.stages.rollout import ROLLOUT_SCHEME
+from symsweep.stages.spec import (
     MODES,
     OBSERVATIONAL,
     CellSpec,
@@ -47,11 +43,15 @@ from symsweep.spec import (
     TestSpec,
     VerdictSpec,
 )
-from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.transform import labelled_key
-from symsweep.summary_discriminator import TreesConfig
-from symsweep.tracking import run_name
+from symsweep.tracking.runs import run_name
 from symsweep.transforms import Transform, parse_transform
+from symsweep.util.containers import flatten, plain
+from symsweep.util.errors import DataError, SchemaError, SymsweepError
+from symsweep.util.seeding import content_hash, file_hash
+from symsweep.verdicts.devices import resolve_device
+from symsweep.verdicts.discriminator import RUNTIME_ONLY, DiscriminatorConfig
+from symsweep.verdicts.summary_discriminator import TreesConfig
 
 MATCHED = "@matched"
 #: The matched re-run's key variant: changes whenever the matching method does, so results of

@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 
 from filelock import FileLock
 
-from symsweep.store import atomic_path
+from symsweep.data.store import atomic_path
 
 log = logging.getLogger(__name__)
 

@@ -43,10 +43,10 @@ from fractions import Fraction
 
 import numpy as np
 
-from symsweep.errors import TransformError
-from symsweep.schema import PLANE_AXES, Frame, Schema
+from symsweep.schema.fields import PLANE_AXES, Frame, Schema
 from symsweep.transforms import parse_transform
-from symsweep.verdict import ASYMMETRIC, SYMMETRIC
+from symsweep.util.errors import TransformError
+from symsweep.verdicts.rule import ASYMMETRIC, SYMMETRIC
 
 #: The finest rotation a group can hold: 1/720 of a turn (half a degree).
 MAX_ORDER = 720

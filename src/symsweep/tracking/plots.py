@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from symsweep.discriminator import History  # noqa: E402
+from symsweep.verdicts.discriminator import History  # noqa: E402
 
 
 def learning_curve(hist: History, title: str, path: Path) -> Path:

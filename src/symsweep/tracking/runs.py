@@ -8,7 +8,7 @@ resolved config and a learning-curve PNG.
 The UI is where users compare sweeps, so the runs are laid out for it: an experiment opens in
 the model-training view (``mlflow.experimentKind``), run names start with what tells cells
 apart (the transform), the verdict is also a metric (``verdict_code``, see
-:data:`symsweep.verdict.VERDICT_CODES`) so it sorts and charts, every setting that decides a
+:data:`symsweep.verdicts.rule.VERDICT_CODES`) so it sorts and charts, every setting that decides a
 cell is a flat param, the rollout and labelled files are the run's dataset inputs, and the
 source tags (user, entry point, git commit) are those MLflow's own fluent API sets.
 
@@ -36,10 +36,10 @@ from mlflow.tracking import MlflowClient
 from mlflow.tracking.context.registry import resolve_tags
 from mlflow.utils.mlflow_tags import MLFLOW_DATASET_CONTEXT, MLFLOW_RUN_NOTE
 
-from symsweep.plots import learning_curve
-from symsweep.spec import OBSERVATIONAL
 from symsweep.stages.discriminate import CellResult
-from symsweep.verdict import FAILED, VERDICT_CODES
+from symsweep.stages.spec import OBSERVATIONAL
+from symsweep.tracking.plots import learning_curve
+from symsweep.verdicts.rule import FAILED, VERDICT_CODES
 
 log = logging.getLogger(__name__)
 

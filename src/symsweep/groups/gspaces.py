@@ -1,4 +1,4 @@
-"""The escnn gspace that builds a group found from verdicts (:mod:`symsweep.groups`).
+"""The escnn gspace that builds a group found from verdicts (:mod:`symsweep.groups.algebra`).
 
 escnn is not a dependency: symsweep writes the constructor's name and arguments (in the group
 summary and in ``group.yaml``) for a user who builds an equivariant network on the group.
@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from symsweep.groups import INF, Group
-from symsweep.schema import Frame
+from symsweep.groups.algebra import INF, Group
+from symsweep.schema.fields import Frame
 
 
 def _radians(turn: Fraction) -> str:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import torch
 
-from symsweep.errors import ConfigError
+from symsweep.util.errors import ConfigError
 
 #: What ``discriminator.device`` accepts (``cuda:N`` too, for one of several GPUs).
 DEVICE_CHOICES = ("auto", "cpu", "cuda")

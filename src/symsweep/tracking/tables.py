@@ -14,7 +14,7 @@ from typing import Any
 
 from rich.table import Table
 
-from symsweep.store import atomic_path
+from symsweep.data.store import atomic_path
 
 
 def markdown(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:

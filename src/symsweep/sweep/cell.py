@@ -1,6 +1,6 @@
 """One cell of a sweep, end to end: roll out, transform, discriminate, record.
 
-This is what a Hydra job runs, on a :class:`~symsweep.spec.CellSpec` its edge resolved. It
+This is what a Hydra job runs, on a :class:`~symsweep.stages.spec.CellSpec` its edge resolved. It
 skips a cell that already finished under this sweep, reuses (without retraining) a cell that
 finished identically in an earlier sweep, and otherwise runs and records it; a confounded cell
 then gets a matched re-run where the environment declares where its starts lie.
@@ -12,18 +12,16 @@ import logging
 from dataclasses import dataclass
 from pathlib import Path
 
-from symsweep.errors import DataError
-from symsweep.groups import frame_tag
-from symsweep.labelled import Labelled
-from symsweep.progress import progress_bar
-from symsweep.spec import CellSpec
+from symsweep.data.labelled import Labelled
+from symsweep.groups.algebra import frame_tag
 from symsweep.stages.discriminate import CellResult, run_tests
 from symsweep.stages.matching import matched_subset
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.sensitivity import ensure_sensitivity
+from symsweep.stages.spec import CellSpec
 from symsweep.stages.transform import ensure_labelled, read_labelled
-from symsweep.systems import MATCHED
-from symsweep.tracking import (
+from symsweep.sweep.systems import MATCHED
+from symsweep.tracking.runs import (
     DATA_HASH,
     FRAME,
     LABELLED_HASH,
@@ -34,7 +32,9 @@ from symsweep.tracking import (
     display_name,
     run_name,
 )
-from symsweep.verdict import CONFOUNDED
+from symsweep.util.errors import DataError
+from symsweep.util.progress import progress_bar
+from symsweep.verdicts.rule import CONFOUNDED
 
 log = logging.getLogger(__name__)
 

@@ -3,7 +3,7 @@
 Hydra hands a job one big ``DictConfig``. If that travelled down the pipeline, every stage
 would re-derive what it needs (the schema, the simulator, the keys) from the raw tree and
 reach back up through the layers to do it. Instead the edge (the Hydra job, the DVC entry
-points, the command lines) calls :func:`symsweep.systems.resolve_cell` once, and each stage
+points, the command lines) calls :func:`symsweep.sweep.systems.resolve_cell` once, and each stage
 takes exactly the spec it uses. Specs are frozen: a stage cannot change what another sees.
 
 Simulators and policies travel as factories, not objects: a factory is a ``functools.partial``
@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from symsweep.discriminator import DiscriminatorConfig
 from symsweep.envs.base import BatchedSim
 from symsweep.policies.base import Policy
-from symsweep.schema import Schema
-from symsweep.summary_discriminator import TreesConfig
+from symsweep.schema.fields import Schema
 from symsweep.transforms import Transform
+from symsweep.verdicts.discriminator import DiscriminatorConfig
+from symsweep.verdicts.summary_discriminator import TreesConfig
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ class LabelSpec:
 
 @dataclass(frozen=True)
 class VerdictSpec:
-    """How a test's count of correct predictions becomes a verdict (see ``symsweep.verdict``)."""
+    """How a test's count of correct predictions becomes a verdict (see ``symsweep.verdicts.rule``)."""
 
     margin: float = 0.05
     alpha: float = 0.01

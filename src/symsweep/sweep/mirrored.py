@@ -17,12 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 from omegaconf import DictConfig
 
-from symsweep.errors import SchemaError
-from symsweep.seeding import rng_for
+from symsweep.data.trajectories import Trajectories
 from symsweep.stages.simulate import Starts, assemble, run_batch
-from symsweep.systems import make_policy, make_schema, make_sim
-from symsweep.trajectories import Trajectories
+from symsweep.sweep.systems import make_policy, make_schema, make_sim
 from symsweep.transforms import parse_transform
+from symsweep.util.errors import SchemaError
+from symsweep.util.seeding import rng_for
 
 
 @dataclass

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from symsweep.schema import ANGLE_KINDS, Schema
-from symsweep.trajectories import Trajectories
+from symsweep.data.trajectories import Trajectories
+from symsweep.schema.fields import ANGLE_KINDS, Schema
 
 
 def feature_names(schema: Schema) -> list[str]:

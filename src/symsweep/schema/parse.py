@@ -1,6 +1,6 @@
 """A schema from config: YAML (or an OmegaConf node, or a plain dict) into a :class:`Schema`.
 
-Parsing is kept apart from :mod:`symsweep.schema` (what the kinds mean and how a group element
+Parsing is kept apart from :mod:`symsweep.schema.fields` (what the kinds mean and how a group element
 acts on them) because it is where users' mistakes land: every check here names the offending
 field, so a bad schema fails with a message that says what to fix before any data is touched.
 """
@@ -10,9 +10,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from symsweep.containers import plain
-from symsweep.errors import SchemaError
-from symsweep.schema import ANGLE_KINDS, KINDS, Field, Frame, Schema
+from symsweep.schema.fields import ANGLE_KINDS, KINDS, Field, Frame, Schema
+from symsweep.util.containers import plain
+from symsweep.util.errors import SchemaError
 
 
 def parse_frame(spec: Mapping[str, Any]) -> Frame:

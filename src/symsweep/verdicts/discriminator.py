@@ -21,8 +21,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from symsweep.errors import TrainingError
-from symsweep.verdict import lower_bound
+from symsweep.util.errors import TrainingError
+from symsweep.verdicts.rule import lower_bound
 
 #: The default ``learned_tol``: how far below chance some train loss must go (History.learned).
 LEARNED_TOL = 0.001
@@ -79,7 +79,7 @@ class DiscriminatorConfig:
     decisive: bool = True
     decisive_margin: float = 0.05  # gru.yaml sets it to verdict.margin
     decisive_alpha: float = 0.01  # over all of a run's looks at the validation split
-    device: str = "auto"  # auto | cpu | cuda[:N] (symsweep.devices.resolve_device)
+    device: str = "auto"  # auto | cpu | cuda[:N] (symsweep.verdicts.devices.resolve_device)
 
     @property
     def looks(self) -> int:

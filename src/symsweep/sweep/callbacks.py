@@ -22,14 +22,14 @@ from hydra import compose
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from symsweep.errors import SymsweepError
-from symsweep.seeding import content_hash
+from symsweep.data.store import atomic_path
 from symsweep.stages.report import failed_cells, write_report
-from symsweep.store import atomic_path
-from symsweep.sweep import job_overrides
-from symsweep.systems import validate
-from symsweep.tracking import Tracker, tracking_uri
+from symsweep.sweep.grid import job_overrides
+from symsweep.sweep.systems import validate
+from symsweep.tracking.runs import Tracker, tracking_uri
 from symsweep.train import ensure_policies
+from symsweep.util.errors import SymsweepError
+from symsweep.util.seeding import content_hash
 
 log = logging.getLogger(__name__)
 

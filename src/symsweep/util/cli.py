@@ -10,7 +10,7 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 
-from symsweep.errors import SymsweepError
+from symsweep.util.errors import SymsweepError
 
 
 def run(main: Callable[[list[str]], int], argv: Sequence[str]) -> None:

@@ -5,7 +5,7 @@ distribution, no classifier can beat chance: the number of correct test predicti
 Binomial(n, 1/2), and the labels of the held-out scores are exchangeable. A cell is decided
 on two discriminators (the paper's GRU, and gradient-boosted trees on per-trajectory
 summaries) and three statistics of each one's held-out scores (accuracy, AUC, tail count;
-see :mod:`symsweep.two_sample`):
+see :mod:`symsweep.verdicts.two_sample`):
 
 * ``asymmetric``   some statistic beats chance: the smallest of the six p-values, times six
                    (Bonferroni), is below alpha, after Holm's correction across the sweep;

@@ -30,8 +30,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from symsweep.errors import DataError
-from symsweep.trajectories import Trajectories
+from symsweep.data.trajectories import Trajectories
+from symsweep.util.errors import DataError
 
 META_KEY = b"symsweep"
 RESERVED = ("traj_id", "t", "label", "split")

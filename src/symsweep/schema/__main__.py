@@ -1,0 +1,8 @@
+"""``python -m symsweep.schema <env-id>``: a gymnasium env's spaces and a schema skeleton to fill in."""
+
+import sys
+
+from symsweep.schema.help import main
+from symsweep.util.cli import run
+
+run(main, sys.argv[1:])
