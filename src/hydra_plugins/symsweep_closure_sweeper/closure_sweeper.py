@@ -2,7 +2,7 @@
 
 A group predicts more than it was told: if c4 and reflect_x are symmetric, so are rot270 and
 both diagonal mirrors. With ``report.closure=true`` this sweeper collates the finished sweep,
-asks :func:`symsweep.stages.closure.closure_batch` for the predicted elements no cell ran, and
+asks :func:`symsweep.sweep.closure.closure_batch` for the predicted elements no cell ran, and
 launches them as one more batch **through the configured launcher** (joblib, submitit), under
 the same MLflow parent, so the report's table and ``groups.md`` include them. One round is
 enough: every predicted element already lies in the group, so a symmetric one cannot grow it
@@ -29,7 +29,7 @@ class ClosureSweeper(BasicSweeper):
         returns = super().sweep(arguments)
         if not OmegaConf.select(self.config, "report.closure", default=False):
             return returns
-        from symsweep.stages.closure import closure_batch
+        from symsweep.sweep.closure import closure_batch
 
         batch = closure_batch(self.config, [r for batch in returns for r in batch])
         if not batch:
