@@ -8,7 +8,7 @@ import yaml
 from symsweep.canonical.groupfile import load
 from symsweep.canonical.rule import Canonicaliser
 from symsweep.export import group_file
-from symsweep.groups.algebra import summarise_group
+from symsweep.groups.summary import summarise_group
 from symsweep.schema.fields import Frame
 from symsweep.sweep.grid import config_dir
 from symsweep.util.errors import ConfigError
@@ -39,7 +39,7 @@ def test_the_summary_becomes_a_group_file_the_rule_reads(tmp_path, env, frame, c
     from symsweep.canonical.groupfile import dump
 
     back = load(dump(gf, tmp_path / "group.yaml"))
-    assert back.group == s.group
+    assert back.group == s.exact
     columns = [c for f in back.schema.fields if f.feed for c in f.columns]
     Canonicaliser(back, columns)  # a rule can be built on what was written
 
