@@ -314,6 +314,7 @@ def test_closure_runs_the_predicted_elements_as_cells_of_the_same_sweep(workdir)
     with open(workdir / "outputs/quick/groups.csv") as fh:
         (group,) = list(csv.DictReader(fh))
     assert group["group"] == "D4" and group["contradictions"] == "" and group["predicted_untested"] == ""
+    assert group["approximate"] == ""  # D4 exactly: nothing larger is generated
     assert not any(row["verdict"] == "asymmetric" for row in table.values())
 
     # The same sweep exported as group.yaml (symsweep.export), and a canonical rule built on it.
@@ -324,6 +325,8 @@ def test_closure_runs_the_predicted_elements_as_cells_of_the_same_sweep(workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     gf = load(workdir / "outputs/quick/billiard/random/group.yaml")
     assert gf.name == "D4" and set(gf.generators) <= {t for (_, _, t) in table}
+    broken = [t for (_, _, t), row in table.items() if row["verdict"] == "asymmetric"]
+    assert not any(gf.group.contains(element(t, PLANE)) for t in broken)  # no exported element read broken
     assert gf.source["experiment"] == "quick" and gf.schema.field("pos").columns == ("x0", "y0")
     assert Canonicaliser(gf, ["x0", "y0", "vx0", "vy0"], ["fx0", "fy0"]).elements().shape == (8, 2, 2)
     bad = run_cli(["-m", "symsweep.export", "quick", "--env", "billiard", "--policy", "rl"], workdir)
