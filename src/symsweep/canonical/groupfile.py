@@ -186,7 +186,7 @@ def _approximate(raw: Any, exact: Group, schema: Schema, where: str) -> Approxim
                           f"group {exact.name}; an approximate group is a larger one")
     approx = Approximate(tuple(str(g) for g in raw["generators"]), group, float(tv))
     if raw.get("group") is not None:
-        _check_statement(raw["group"], group, list(approx.generators), schema, where, "approximate.group")
+        _check_statement(raw["group"], group, list(approx.generators), where, "approximate.group")
     return approx
 
 
@@ -217,12 +217,12 @@ def parse(raw: Any, where: str) -> GroupFile:
     gf = build(raw["generators"], raw["schema"], raw.get("reference"), where, raw.get("source"), raw.get("evidence"),
                raw.get("approximate"), raw.get("use", EXACT))
     if raw.get("group") is not None:
-        _check_statement(raw["group"], gf.exact, list(gf.generators), gf.schema, where, "group")
+        _check_statement(raw["group"], gf.exact, list(gf.generators), where, "group")
     _check_evidence(gf, version, where)
     return gf
 
 
-def _check_statement(stated: Any, group: Group, gens: list[str], schema: Schema, where: str, key: str) -> None:
+def _check_statement(stated: Any, group: Group, gens: list[str], where: str, key: str) -> None:
     """A ``group`` entry must say what its generators generate: a typo'd name is a wrong group."""
     if not isinstance(stated, Mapping):
         raise ConfigError(f"{where}: {key} must be a mapping such as {{name: D4, order: 8}}")
