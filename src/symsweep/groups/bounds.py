@@ -19,7 +19,7 @@ rotations, V its average over all mirror lines):
 4. **All mirrors, on a fixed mirror M** (cost 3, not 2): MV = U (a mirror after a mirror is
    a rotation), so TV(P, MP) <= TV(P, V) + TV(V, MP) = TV(P, V) + TV(U, P), and by 3 and
    convexity TV(P, U) <= mean over R of TV(P, RP) <= 2 TV(P, V). The cost-2 bound that an
-   earlier version used does not follow, and is false: ``tests/test_groups.py`` builds a P on
+   earlier version used does not follow, and is false: ``tests/test_group_exact.py`` builds a P on
    D4 with TV(P, MP) = 0.4 where TV(P, V) = 0.175.
 5. **All rotations and all mirrors, on a fixed mirror M** (cost 2): the first step of 4 with
    both families' own claims, TV(P, MP) <= TV(P, V) + TV(U, P).
