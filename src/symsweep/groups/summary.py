@@ -134,8 +134,9 @@ def summarise_group(env: str, policy: str, mode: str, frame: Frame,
             if e.accuracy > bound:
                 summary.contradictions.append(f"{said}, and their margins keep it below {100 * bound:.0f}%")
             else:
-                summary.strains.append(f"{said}: within the {100 * bound:.0f}% their margins allow, so the group "
-                                       f"holds only approximately (the exact group, {exact.name}, leaves it out)")
+                summary.strains.append(f"{said}: within the {100 * bound:.0f}% their margins allow, so "
+                                       f"{generated.name} holds only approximately (the exact group, {exact.name}, "
+                                       "leaves it out)")
     _translation_contradictions(summary, placed, margin)
     if generated.n != INF:
         tested = [(e.kind, e.turn) for e in planar if e.kind in (ROTATION, MIRROR)]
