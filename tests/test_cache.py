@@ -1,8 +1,12 @@
-"""cached_output: one build however many jobs ask at once, reuse after, nothing half-written."""
+"""cached_output: one build however many jobs ask at once, reuse after, nothing half-written,
+and one temporary per output, which the next writer removes if its writer was killed."""
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -54,3 +58,54 @@ def test_a_failed_build_leaves_nothing_behind(tmp_path):
         cached_output(out, build)
     assert not out.exists()
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt.lock"]  # no temporary left
+
+
+WRITER = """
+import sys, time
+from pathlib import Path
+from symsweep.data.cache import cached_output
+from symsweep.data.store import atomic_path
+
+def build(tmp):
+    with atomic_path(tmp) as inner:  # what write_trajectories does inside a cached build
+        inner.write_text("half")
+        print(inner.name, flush=True)
+        time.sleep(120)
+
+cached_output(Path(sys.argv[1]), build)
+"""
+
+
+def test_a_writer_killed_mid_build_leaves_one_temporary_and_the_rerun_removes_it(tmp_path):
+    out = tmp_path / "data" / "out.parquet"
+    proc = subprocess.Popen([sys.executable, "-c", WRITER, str(out)], stdout=subprocess.PIPE, text=True)
+    try:
+        inner = proc.stdout.readline().strip()  # the build is writing, inside both atomic paths
+    finally:
+        proc.kill()  # SIGKILL: no finally block, no cleanup
+        proc.wait()
+    left = sorted(p.name for p in out.parent.glob("*.tmp*"))
+    assert left == [inner] == [f".out.parquet.{proc.pid}.tmp"]  # one temporary per output
+
+    def build(tmp: Path) -> None:
+        tmp.write_text("whole")
+
+    assert cached_output(out, build) is True
+    assert out.read_text() == "whole"
+    assert not list(tmp_path.rglob("*.tmp*"))
+
+
+def test_a_reused_output_has_its_dead_writers_temporaries_removed(tmp_path):
+    out = tmp_path / "out.parquet"
+    out.write_text("whole")
+    dead = 999999999  # no such pid
+    orphans = [tmp_path / f".out.parquet.{dead}.tmp", tmp_path / f"..out.parquet.{dead}.tmp.{dead}.tmp"]
+    live = [tmp_path / f".out.parquet.{os.getppid()}.tmp",  # a live writer, mid-write
+            tmp_path / f"..out.parquet.{os.getppid()}.tmp.{os.getppid()}.tmp"]
+    other = tmp_path / f".other.parquet.{dead}.tmp"  # another output's: swept when that one is written
+    for p in (*orphans, *live, other):
+        p.write_text("half")
+    assert cached_output(out, lambda tmp: tmp.write_text("rebuilt")) is False
+    assert out.read_text() == "whole"
+    assert not any(p.exists() for p in orphans)
+    assert all(p.exists() for p in live) and other.exists()

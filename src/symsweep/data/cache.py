@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 
 from filelock import FileLock
 
-from symsweep.data.store import atomic_path
+from symsweep.data.store import atomic_path, remove_orphans
 
 log = logging.getLogger(__name__)
 
@@ -48,11 +48,15 @@ def cached_output(
     """Make ``path`` with ``build(tmp)`` unless it already exists; returns True if it was built.
 
     ``build`` writes the output to the temporary path it is given (a sibling of ``path``); it is
-    renamed over ``path`` only if ``build`` returns. ``is_current`` decides whether an existing
-    file may be reused (default: any existing file may); a stale one is rebuilt.
+    renamed over ``path`` only if ``build`` returns. A writer that ``build`` calls on that path
+    (``write_trajectories``, ``atomic_path``) writes it directly, so there is one temporary per
+    output. ``is_current`` decides whether an existing file may be reused (default: any
+    existing file may); a stale one is rebuilt. A dead writer's temporaries are removed either
+    way, under the lock, so a reused output leaves none beside it.
     """
     path = Path(path)
     with file_lock(path):
+        remove_orphans(path)
         if path.exists() and (is_current is None or is_current(path)):
             log.info("%s cached: %s", what, path)
             return False

@@ -20,8 +20,10 @@ reader never sees a half-written file, however the writer died.
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
+import re
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -60,10 +62,19 @@ def write_trajectories(path: Path, trajs: Trajectories, extra: dict[str, np.ndar
 
 @contextlib.contextmanager
 def atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary sibling of ``path``; rename it over ``path`` only if the block succeeds."""
+    """Yield a temporary sibling of ``path``; rename it over ``path`` only if the block succeeds.
+
+    A ``path`` that is already this process's temporary (a writer such as
+    :func:`write_trajectories` called on the temporary :func:`symsweep.data.cache.cached_output`
+    handed to a build) is yielded as it is: the outer block renames it, so each output has one
+    temporary, whose name the orphan sweep knows.
+    """
     path = Path(path)
+    if _is_own_temporary(path):
+        yield path
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
-    _remove_orphans(path)
+    remove_orphans(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         yield tmp
@@ -73,11 +84,22 @@ def atomic_path(path: Path) -> Iterator[Path]:
             tmp.unlink()
 
 
-def _remove_orphans(path: Path) -> None:
-    """Delete temporaries of ``path`` left by writers that died (kill -9 runs no cleanup)."""
-    for tmp in path.parent.glob(f".{path.name}.*.tmp"):
-        pid = tmp.name[len(path.name) + 2 : -len(".tmp")]
-        if pid.isdigit() and not _alive(int(pid)):
+def _is_own_temporary(path: Path) -> bool:
+    return path.name.startswith(".") and path.name.endswith(f".{os.getpid()}.tmp")
+
+
+def remove_orphans(path: Path) -> None:
+    """Delete temporaries of ``path`` left by writers that died (kill -9 runs no cleanup).
+
+    A temporary is ``.<name>.<pid>.tmp``; versions before one temporary per output also left
+    ``..<name>.<pid>.tmp.<pid>.tmp`` (a writer's temporary of the cache's temporary). Either is
+    removed only when every pid in its name is dead, so a live writer's file is never touched.
+    """
+    n = re.escape(path.name)
+    pattern = re.compile(rf"\.{n}\.(\d+)\.tmp|\.\.{n}\.(\d+)\.tmp\.(\d+)\.tmp")
+    for tmp in path.parent.glob(f".*{glob.escape(path.name)}.*.tmp"):
+        m = pattern.fullmatch(tmp.name)
+        if m and not any(_alive(int(pid)) for pid in m.groups() if pid):
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
 
