@@ -104,3 +104,53 @@ def test_the_cycle_finder_finds_cycles():
 def test_no_module_is_over_400_lines(path):
     """Simulators (envs/) may be one long coherent file; every other module has one job."""
     assert len(path.read_text().splitlines()) <= 400
+
+
+# The edge: where a job's config is resolved into typed inputs (docs/layout.md). Only it and
+# the command-line entry points may import it; the stages take stages/spec.py's types instead.
+EDGE = "symsweep.sweep"
+ENTRY_POINTS = {f"symsweep.{m}" for m in ("__main__", "train", "evaluate", "export", "report", "compare")}
+
+
+def _edge_imports(tree: ast.Module, source: list[str]) -> list[tuple[int, bool, bool]]:
+    """(line, at module level, commented) of each import of the edge in a module."""
+    top = {id(n) for n in tree.body}
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+        else:
+            continue
+        if any(n == EDGE or n.startswith(EDGE + ".") for n in names):
+            lines = source[max(0, node.lineno - 2): node.end_lineno]  # the line above, and the statement's
+            found.append((node.lineno, id(node) in top, any("#" in line for line in lines)))
+    return found
+
+
+def test_only_the_edge_and_the_entry_points_import_the_edge():
+    bad = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = _module_name(path)
+        if module == EDGE or module.startswith(EDGE + ".") or module in ENTRY_POINTS:
+            continue
+        text = path.read_text()
+        for line, top_level, commented in _edge_imports(ast.parse(text), text.splitlines()):
+            if top_level:
+                bad.append(f"{path.relative_to(SRC)}:{line}: imports {EDGE} at module level")
+            elif not commented:
+                bad.append(f"{path.relative_to(SRC)}:{line}: a local import of {EDGE} without a comment saying why")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_edge_rule_sees_module_level_and_uncommented_local_imports():
+    src = "import os\nfrom symsweep.sweep.grid import expand\n\ndef f():\n    # lazy: a cycle\n" \
+          "    from symsweep.sweep import systems\n\ndef g():\n    import symsweep.sweep.cell\n"
+    assert _edge_imports(ast.parse(src), src.splitlines()) == [(2, True, False), (6, False, True), (9, False, False)]
+
+
+def test_the_package_folder_reads_in_one_screen():
+    """``ls src/symsweep`` is the pipeline's table of contents (docs/layout.md): at most 20 entries."""
+    entries = sorted(p.name for p in PACKAGE.iterdir() if p.name != "__pycache__")
+    assert len(entries) <= 20, entries

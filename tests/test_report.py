@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
-import pytest
+import io
 
-from symsweep.stages.report import CONTRACT, collate, to_csv, to_latex, to_markdown
+import pytest
+from rich.console import Console
+
+from symsweep.stages.report import CONTRACT, LEGEND, collate, to_csv, to_latex, to_markdown, to_rich
+from symsweep.tracking.results import Row
 from symsweep.tracking.runs import Tracker
+from symsweep.tracking.tables import MARKS
+from symsweep.verdicts.rule import VERDICT_CODES
 
 
 @pytest.fixture
@@ -94,3 +100,32 @@ def test_no_symmetric_without_shown_power(tracker):
         _cell(tracker, exp, parent, "c4", 0, 1000, 2000, "symmetric", extra=power)
         (row,) = collate(tracker, parent)
         assert row.verdict == "underpowered", why
+
+
+def test_every_verdict_reads_in_a_piped_table_symmetric_included():
+    # What `make demo > log` or CI captures: rich writes to a file, not a terminal, so the
+    # bold green of a symmetric cell is gone and only the text is left.
+    verdicts = list(VERDICT_CODES)
+    rows = [Row("billiard", "random", f"c{i + 2}", 0.49 + 0.01 * i, 0.47, 0.51, 0.5, v, 4000, 0.0, 1, 0.5, "")
+            for i, v in enumerate(verdicts)]
+    buf = io.StringIO()
+    console = Console(file=buf, width=200)
+    assert not console.is_terminal
+    for tab in to_rich(rows):
+        console.print(tab)
+    console.print(LEGEND)
+    text = buf.getvalue()
+    assert "\x1b[" not in text  # no style survives the pipe
+    cells = {v: f"{100 * r.accuracy:.1f}" for v, r in zip(verdicts, rows, strict=True)}
+    assert f"{cells['symmetric']}{MARKS['symmetric']}" in text
+    assert f"{cells['asymmetric']} " in text and f"{cells['asymmetric']}{MARKS['symmetric']}" not in text
+    for v in ("underpowered", "inconclusive", "confounded"):
+        assert f"{cells[v]}{MARKS[v]}" in text, v
+    assert MARKS["failed"] in text
+    assert len(set(MARKS.values())) == len(MARKS)  # no two verdicts share a mark
+    for v, mark in MARKS.items():
+        assert f"{mark} {v}" in LEGEND, v
+    assert "no mark: asymmetric" in LEGEND
+    md = to_markdown(rows)
+    assert f"**{cells['symmetric']}**{MARKS['symmetric']}" in md
+    assert MARKS["symmetric"] not in to_latex(rows)  # bold carries it in print

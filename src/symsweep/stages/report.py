@@ -48,9 +48,7 @@ from symsweep.util.errors import SymsweepError
 from symsweep.verdicts.rule import (
     CONFOUNDED,
     FAILED,
-    INCONCLUSIVE,
     SYMMETRIC,
-    UNDERPOWERED,
     VERDICT_CODES,
     cell_verdict,
     decide,
@@ -61,7 +59,6 @@ from symsweep.verdicts.two_sample import bonferroni_min, equivalence_p, holm
 log = logging.getLogger(__name__)
 
 CONTRACT = ("env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict", "n_test")
-MARKS = {INCONCLUSIVE: "?", CONFOUNDED: "†", FAILED: "✗", UNDERPOWERED: "°"}
 
 
 def _latest_per_cell(runs: list) -> list:
@@ -205,14 +202,11 @@ def _correct_family(rows: list[Row], rules: list[VerdictSpec | None], live: list
 
 
 def cell_text(row: Row, bold: tuple[str, str] = ("", "")) -> str:
-    if row.verdict == FAILED:
-        return MARKS[FAILED]
+    """A cell's GRU accuracy (%), ± its spread over seeds, and its verdict's mark."""
     txt = f"{100 * row.accuracy:.1f}"
     if row.n_seeds > 1:
         txt += f"±{100 * row.accuracy_std:.1f}"
-    if row.verdict == SYMMETRIC:
-        txt = f"{bold[0]}{txt}{bold[1]}"
-    return txt + MARKS.get(row.verdict, "")
+    return tables.marked(txt, row.verdict, bold)
 
 
 def column_name(row: Row, modes: set[str]) -> str:
@@ -243,9 +237,8 @@ def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[s
     return out
 
 
-LEGEND = ("GRU test accuracy (%); bold: symmetric (both discriminators inside 0.5±margin, planted violation detected); "
-          "° underpowered (no difference, but no power shown); ? inconclusive; † confounded (initial states differ); "
-          "✗ failed. Verdicts are Holm-corrected over the sweep's cells.")
+LEGEND = (f"GRU test accuracy (%); bold and {tables.MARKS_LEGEND}. "
+          "Verdicts are Holm-corrected over the sweep's cells.")
 
 
 def _pivot(rows: list[Row], bold: tuple[str, str]) -> list[tuple[str, list[str], list[list[str]]]]:
@@ -274,7 +267,7 @@ def to_latex(rows: list[Row]) -> str:
             "\\textbf{Transformation} & " + " & ".join(f"\\textbf{{{p}}}" for p in policies) + " \\\\", "\\hline",
         ]
         for t in transforms:
-            vals = [cell_text(cells[(t, p)], ("\\textbf{", "}")).replace("†", "$^\\dagger$").replace("✗", "--").replace("±", "$\\pm$")
+            vals = [cell_text(cells[(t, p)], ("\\textbf{", "}")).replace(tables.MARKS[SYMMETRIC], "").replace("†", "$^\\dagger$").replace("✗", "--").replace("±", "$\\pm$")
                     if (t, p) in cells else "" for p in policies]
             out.append(t.replace("_", "\\_") + " & " + " & ".join(vals) + " \\\\ \\hline")
         out += ["\\end{tabular}", "\\end{table}", ""]
