@@ -237,7 +237,7 @@ def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[s
     return out
 
 
-LEGEND = (f"GRU test accuracy (%); bold and {tables.MARKS_LEGEND}. "
+LEGEND = (f"GRU test accuracy (%) and its verdict's mark: {tables.MARKS_LEGEND}. Symmetric cells are also bold. "
           "Verdicts are Holm-corrected over the sweep's cells.")
 
 
