@@ -87,6 +87,8 @@ def modes_table(rows: list[dict[str, str]]) -> list[str]:
     in brackets where the cell is not symmetric, and the verdict where it is neither symmetric
     nor asymmetric."""
     modes = [m for m in MODES if any(r["test"] == m for r in rows)]
+    if len(modes) < 2:
+        raise TableError(f"a 'modes' table needs a sweep of several test modes; this table.csv has {modes}")
     cells: dict[str, dict[str, str]] = {}
     for r in rows:
         text = _gru(r)
