@@ -4,6 +4,9 @@ Billiard in a square box is exactly D4-symmetric, so without gravity identity, C
 axis reflections must come out symmetric, while C3, C8 and a general rotation must not. Gravity
 along -y leaves only the x reflection. Starts drawn in a disc are not translation-invariant,
 so translate_x must be flagged confounded, and on matched starts the initial-state control must go quiet.
+
+The first test runs the README's own command, so it also holds the README's quick table
+(written by ``scripts/doc_tables.py`` from that command's table.csv) to what a fresh run gives.
 """
 
 from __future__ import annotations
@@ -12,19 +15,45 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from tests.helpers.cli import read_table, run_cli
+from scripts.doc_tables import read_block
+from tests.helpers.cli import ROOT, read_table, run_cli
 
-# The quick sweep's sizes with a larger test split: 2,250 test trajectories put the 95%
-# interval's half-width near 0.021, so a symmetric cell is called symmetric ~99% of the time.
-# The discriminators keep their defaults.
+# The README's quick table against a fresh run: verdicts exactly; accuracies within what they
+# moved across two machines (docs/billiard.md#across-machines: at most 0.9 points for a GRU
+# cell that trains through the step floor, 6.0 for one decided early, which reports the
+# accuracy at the evaluation that decided it; the trees did not move).
+GRU_TOLERANCE = {"asymmetric": 8.0}  # percentage points, by verdict
+GRU_TOLERANCE_DEFAULT = 1.5
+TREES_TOLERANCE = 1.5
+
+# For the gravity sweep: the quick sweep's sizes before it grew, with a larger test split:
+# 2,250 test trajectories put the 95% interval's half-width near 0.021, so a symmetric cell is
+# called symmetric ~99% of the time. The discriminators keep their defaults.
 SIZES = ["data.n_traj=5000", "data.splits.train=0.45", "data.splits.val=0.1", "data.splits.test=0.45"]
 
 pytestmark = pytest.mark.slow
 
 
+def _pct(text: str) -> float:
+    return float(text.strip("*"))
+
+
+def assert_like_the_readme(table: dict[tuple[str, str, str], dict[str, str]]) -> None:
+    """The README's quick table, as a fresh run of its command gives it (within the tolerances)."""
+    readme = read_block(ROOT / "README.md", "outputs/quick/table.csv")
+    fresh = {t: row for (_, _, t), row in table.items()}
+    assert set(readme) == set(fresh), (sorted(readme), sorted(fresh))
+    for t, shown in readme.items():
+        row = fresh[t]
+        assert shown["verdict"] == row["verdict"], (t, shown, row)
+        gru = GRU_TOLERANCE.get(row["verdict"], GRU_TOLERANCE_DEFAULT)
+        assert abs(_pct(shown["GRU accuracy (%)"]) - 100 * float(row["accuracy"])) <= gru, (t, shown, row)
+        assert abs(_pct(shown["trees (%)"]) - 100 * float(row["trees_accuracy"])) <= TREES_TOLERANCE, (t, shown, row)
+
+
 def test_billiard_without_gravity(fresh_workdir):
     workdir = fresh_workdir  # from nothing, as the README's first command runs
-    r = run_cli(["-m", "symsweep", "+experiment=quick", *SIZES, "-m"], workdir)
+    r = run_cli(["-m", "symsweep", "+experiment=quick", "-m"], workdir)  # the README's command, as it is
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/quick/table.csv")
     verdict = {t: row["verdict"] for (_, _, t), row in table.items()}
@@ -42,7 +71,8 @@ def test_billiard_without_gravity(fresh_workdir):
     assert matched["verdict"] == "asymmetric", matched
     row = table[("billiard", "random", "identity")]
     assert float(row["ci_low"]) <= float(row["accuracy"]) <= float(row["ci_high"])
-    assert int(row["n_test"]) == 2250
+    assert int(row["n_test"]) == 4000  # the quick experiment's 10,000 trajectories, 40% test
+    assert_like_the_readme(table)
     for f in ("table.md", "table.tex", "table.png", "sweep.json"):
         assert (workdir / "outputs/quick" / f).stat().st_size > 0
     assert "billiard" in r.stdout and "reflect_x" in r.stdout  # the table was printed
