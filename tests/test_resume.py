@@ -2,7 +2,8 @@
 
 The sweep is killed with SIGKILL (no cleanup of any kind) once its first cell has finished;
 the rerun must resume the same parent run, train only the missing cells, leave exactly one
-FINISHED child per cell, and mark the run the kill left behind as KILLED.
+FINISHED child per cell, mark the run the kill left behind as KILLED, and leave no temporary
+file of a killed writer anywhere under data/ or outputs/.
 """
 
 from __future__ import annotations
@@ -55,6 +56,14 @@ def test_sigkill_then_rerun_loses_and_duplicates_nothing(workdir):
         proc.wait()
     before = _children(client)
     assert 1 <= sum(r.info.status == "FINISHED" for r in before) < 4
+    # What a writer killed mid-write leaves, whether or not the kill above caught one: its
+    # temporary beside the shared rollout (which the rerun reuses), in this version's form and
+    # in the nested form older versions left (<name>.<pid>.tmp.<pid>.tmp), named by the dead pid.
+    rollout = next((workdir / "data" / "rollouts").rglob("*.parquet"))
+    orphans = [rollout.with_name(f".{rollout.name}.{proc.pid}.tmp"),
+               rollout.with_name(f"..{rollout.name}.{proc.pid}.tmp.{proc.pid}.tmp")]
+    for orphan in orphans:
+        orphan.write_bytes(b"half a file")
 
     r = run_cli(ARGS, workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
@@ -67,6 +76,7 @@ def test_sigkill_then_rerun_loses_and_duplicates_nothing(workdir):
                if x.data.tags.get("symsweep.role") == "sweep"]
     assert len(parents) == 1 and parents[0].info.status == "FINISHED"
     assert all(x.data.tags["mlflow.parentRunId"] == parents[0].info.run_id for x in after)
-    assert not list(workdir.rglob("*.tmp"))
+    left = list(workdir.rglob("*.tmp*"))  # find data outputs ... -name "*.tmp*" finds nothing
+    assert not left, left
     # The cells finished before the kill were skipped, not retrained.
     assert r.stdout.count("skipped)") == sum(x.info.status == "FINISHED" for x in before)
