@@ -57,30 +57,29 @@ def _fill(word: str) -> str:
     return f"{key}={options[0]}"
 
 
-def _jobs(args: tuple[str, ...]) -> list[list[str]]:
-    """The override lists to compose for one command line: its first job (each sweep at its
-    first value), and one more per other value of a swept config group (a value that names a
-    config file must exist). Linear in the values, not their product: compose, never run."""
+def _jobs(args: tuple[str, ...]) -> tuple[list[str], list[tuple[str, str]]]:
+    """What to check of one command line: its first job (each sweep at its first value), to
+    compose, and the (group, option) of every other value of a swept config group, which must
+    exist. Linear in the values, not their product: compose, never run."""
     flags = [a for a in args if a.startswith("-") and a not in MULTIRUN_FLAGS]
     if flags:
         raise ValueError(f"option {' '.join(flags)}: the docs test composes overrides only")
     words = [_fill(a) if docs.placeholder(a) else a for a in args if a not in MULTIRUN_FLAGS]
-    overrides = OverridesParser.create().parse_overrides(words)
-    choices: dict[str, list[str]] = {}
-    for o in overrides:
+    first: dict[str, str] = {}
+    options: list[tuple[str, str]] = []
+    for o in OverridesParser.create().parse_overrides(words):
         key = o.get_key_element()
         if not o.is_sweep_override():
-            choices[key] = [o.input_line]
+            first[key] = o.input_line
         elif o.is_discrete_sweep():
-            choices[key] = [f"{key}={v}" for v in o.sweep_string_iterator()]
+            values = list(o.sweep_string_iterator())
+            first[key] = f"{key}={values[0]}"
+            options = [x for x in options if x[0] != key.lstrip("+~")]  # a later override replaces it
+            if _is_group(key.partition("@")[0]):
+                options += [(key.lstrip("+~").partition("@")[0], v) for v in values[1:]]
         else:
             raise ValueError(f"{o.input_line}: the basic sweeper sweeps lists and ranges, not intervals")
-    first = [values[0] for values in choices.values()]
-    jobs = [first]
-    for i, (key, values) in enumerate(choices.items()):
-        if _is_group(key):
-            jobs += [first[:i] + [v] + first[i + 1:] for v in values[1:]]
-    return jobs
+    return list(first.values()), options
 
 
 def _first_line(e: BaseException) -> str:
@@ -89,21 +88,25 @@ def _first_line(e: BaseException) -> str:
 
 
 def check_hydra(cmd: Command, cache: dict[tuple[str, ...], str | None]) -> str | None:
-    """Why the line does not compose (None if every job does)."""
+    """Why the line does not compose (None if it does, and every swept option exists)."""
     try:
-        jobs = _jobs(cmd.args)
+        job, options = _jobs(cmd.args)
     except Exception as e:  # the override grammar's own errors, and the ones above
         return _first_line(e)
-    for job in jobs:
-        key = tuple(job)
-        if key not in cache:
-            try:
-                compose("config", overrides=job, return_hydra_config=True)
-                cache[key] = None
-            except Exception as e:  # Hydra's missing-config, override and interpolation errors
-                cache[key] = f"{' '.join(job)}: {_first_line(e)}"
-        if cache[key]:
-            return cache[key]
+    key = tuple(job)
+    if key not in cache:
+        try:
+            compose("config", overrides=job, return_hydra_config=True)
+            cache[key] = None
+        except Exception as e:  # Hydra's missing-config, override and interpolation errors
+            cache[key] = f"{' '.join(job)}: {_first_line(e)}"
+    if cache[key]:
+        return cache[key]
+    loader = GlobalHydra.instance().config_loader()
+    for group, option in options:
+        known = loader.get_group_options(group)
+        if option not in known:
+            return f"{group}={option}: no such option in {group}/ (known: {', '.join(known)})"
     return None
 
 
@@ -186,7 +189,7 @@ def test_the_checker_rejects_unknown_overrides_options_and_config_names(hydra_co
     assert [c.line for c in found] == [2, 3, 4, 5, 7, 8, 11, 11, 12, 13, 13]
     results = [check(c, {}) for c in found]
     assert "Could not override 'data.n_trajectories'" in results[0]
-    assert "transform/c77" in results[1] and "experiment/quik" in results[2]
+    assert "transform=c77: no such option" in results[1] and "experiment/quik" in results[2]
     assert "hydra.launcher.n_job" in results[3]
     assert "unrecognized arguments: --tset replay" in results[4]
     assert results[5] is None  # a command named in prose
