@@ -53,7 +53,9 @@ def assert_like_the_readme(table: dict[tuple[str, str, str], dict[str, str]]) ->
 
 def test_billiard_without_gravity(fresh_workdir):
     workdir = fresh_workdir  # from nothing, as the README's first command runs
-    r = run_cli(["-m", "symsweep", "+experiment=quick", "-m"], workdir)  # the README's command, as it is
+    # The README's command, as it is: about 2 to 4 minutes on two quiet cores; 20 leave room for
+    # a shared machine (it took over 10 beside five other engineers' sweeps).
+    r = run_cli(["-m", "symsweep", "+experiment=quick", "-m"], workdir, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/quick/table.csv")
     verdict = {t: row["verdict"] for (_, _, t), row in table.items()}
