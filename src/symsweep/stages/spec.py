@@ -67,8 +67,23 @@ class DatasetSpec:
     path: Path
 
 
+@dataclass(frozen=True)
+class MinariSpec:
+    """A local Minari dataset, to be read through Minari's API into symsweep's layout
+    (``stages/import_minari``): every observation and action column, so that a dataset whose
+    environment can be recovered can also be re-simulated."""
+
+    env_name: str
+    policy_name: str
+    dataset_id: str
+    schema: Schema
+    seed: int
+    key: str  # covers the content of every file of the dataset
+    path: Path
+
+
 #: Where a cell's trajectories come from.
-Source = RolloutSpec | DatasetSpec
+Source = RolloutSpec | DatasetSpec | MinariSpec
 
 
 #: The test modes (config group ``test``; docs/interventions.md): compare ``g tau`` with

@@ -1,0 +1,1 @@
+"""Datasets recorded elsewhere, in the formats RL researchers keep them (Minari)."""
