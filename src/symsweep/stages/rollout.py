@@ -16,7 +16,8 @@ from symsweep.data.cache import cached_output
 from symsweep.data.store import write_trajectories
 from symsweep.schema.fields import Schema
 from symsweep.stages.import_dataset import import_dataset
-from symsweep.stages.spec import DatasetSpec, RolloutSpec, Source
+from symsweep.stages.import_minari import import_minari
+from symsweep.stages.spec import DatasetSpec, MinariSpec, RolloutSpec, Source
 from symsweep.stages.workers import rollout
 from symsweep.util.errors import SchemaError
 
@@ -71,5 +72,7 @@ def ensure_rollout(spec: RolloutSpec) -> Path:
 
 
 def ensure_trajectories(source: Source) -> Path:
-    """Stage 1 for either source: the rollout file, or the imported dataset, made if missing."""
+    """Stage 1 for any source: the rollout file, or the imported dataset, made if missing."""
+    if isinstance(source, MinariSpec):
+        return import_minari(source)
     return import_dataset(source) if isinstance(source, DatasetSpec) else ensure_rollout(source)

@@ -80,6 +80,7 @@ class MinariSpec:
     seed: int
     key: str  # covers the content of every file of the dataset
     path: Path
+    digest: str = ""  # a hash of the dataset's files alone: the MLflow dataset input's digest
 
 
 #: Where a cell's trajectories come from.

@@ -18,7 +18,8 @@ from symsweep.stages.discriminate import CellResult, run_tests
 from symsweep.stages.matching import matched_subset
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.sensitivity import ensure_sensitivity
-from symsweep.stages.spec import CellSpec
+from symsweep.datasets.minari_store import dataset_dir
+from symsweep.stages.spec import CellSpec, MinariSpec
 from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.sweep.systems import MATCHED
 from symsweep.tracking.runs import (
@@ -123,6 +124,9 @@ def _labelled(spec: CellSpec) -> tuple[Labelled, Inputs]:
         "labelled": (labelled_file, spec.labels.key, {"transform": spec.transform, "n_traj": data.trajs.n_traj,
                                                       "n_rows": data.trajs.n_rows}),
     }
+    if isinstance(source, MinariSpec):  # the dataset itself, under its Minari ID
+        inputs["minari"] = (dataset_dir(source.dataset_id), source.digest,
+                            {"name": source.dataset_id, "minari_id": source.dataset_id, "format": "minari"})
     return data, inputs
 
 

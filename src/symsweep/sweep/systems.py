@@ -36,6 +36,7 @@ from symsweep.stages.spec import (
     DatasetSpec,
     InterventionSpec,
     LabelSpec,
+    MinariSpec,
     RolloutSpec,
     SensitivitySpec,
     Source,
@@ -44,6 +45,7 @@ from symsweep.stages.spec import (
     VerdictSpec,
 )
 from symsweep.stages.transform import labelled_key
+from symsweep.sweep.minari_source import check_minari, is_minari, minari_files, resolve_minari
 from symsweep.tracking.runs import run_name
 from symsweep.transforms import Transform, parse_transform
 from symsweep.util.containers import flatten, plain
@@ -97,6 +99,18 @@ def _agent(policy_cfg: Mapping[str, Any]) -> Mapping[str, Any]:
             "pick a policy that acts, such as policy=random or policy=sb3"
         )
     return policy_cfg["agent"]
+
+
+def _no_policy(name: str, sim: BatchedSim) -> Policy:
+    raise SchemaError(f"policy {name!r} runs no policy; test=interventional needs one, e.g. policy=random")
+
+
+def recorded_system(env_cfg: Mapping[str, Any], policy_cfg: Mapping[str, Any]) -> System:
+    """A dataset's recovered env and the named policy (none for replay), as factories."""
+    sim, agent = plain(env_cfg["sim"]), plain(policy_cfg.get("agent"))
+    make_policy = partial(build_policy, agent) if agent is not None else partial(_no_policy, str(policy_cfg["name"]))
+    return System(env_name=str(env_cfg["name"]), policy_name=str(policy_cfg["name"]), make_sim=partial(build_sim, sim),
+                  make_policy=make_policy, key=content_hash([sim, agent]))
 
 
 def system(env_cfg: Mapping[str, Any], policy_cfg: Mapping[str, Any]) -> System:
@@ -153,7 +167,9 @@ def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     resolve_device(cfg.discriminator.get("device", "auto"))  # cuda on a machine without one
     schema = make_schema(cfg.env, cfg.policy)
     transform = parse_transform(cfg.transform.spec, schema)
-    if mode_of(cfg) != OBSERVATIONAL:
+    if is_minari(cfg.env):
+        check_minari(cfg, schema, mode_of(cfg))  # the dataset, its columns, the policy, its recovered env
+    elif mode_of(cfg) != OBSERVATIONAL:
         check_restartable(cfg.env, mode_of(cfg))
     return schema, transform
 
@@ -192,6 +208,8 @@ def input_files(cfg: DictConfig) -> list[Path]:
     files: list[Path] = []
     if cfg.env.get("path"):
         files += dataset_files(cfg.env)
+    if is_minari(cfg.env):
+        files += minari_files(cfg.env)
     agent = cfg.policy.get("agent")
     if agent is not None and agent.get("path"):
         files += [Path(agent.path), normalizer_path(agent.path), canonical_path(agent.path)]
@@ -280,6 +298,8 @@ def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
     """Where a cell's trajectories come from: a simulated rollout, or recorded files."""
     inputs = input_fingerprint(cfg) if inputs is None else inputs
     schema = make_schema(cfg.env)
+    if is_minari(cfg.env):
+        return resolve_minari(cfg, inputs, schema, lambda key: _rollout_path(cfg, key))
     if cfg.env.get("path"):
         if cfg.policy.get("agent") is not None:
             raise SchemaError(
@@ -307,15 +327,20 @@ def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
 def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: Transform,
                    mode: str = OBSERVATIONAL) -> LabelSpec:
     fractions = {k: float(v) for k, v in cfg.data.splits.items()}
-    key = labelled_key(source.key, schema, transform, int(cfg.seed), fractions, mode)
+    intervention, base = None, source.key
+    if mode != OBSERVATIONAL and isinstance(source, MinariSpec):
+        # A dataset's cells re-simulate with the env and policy of the config, not of the data.
+        recorded = recorded_system(cfg.env, cfg.policy)
+        intervention = InterventionSpec(mode=mode, system=recorded, stride=1, batch=int(cfg.data.rollout_batch))
+        base = content_hash([source.key, recorded.key])
+    elif mode != OBSERVATIONAL:
+        assert isinstance(source, RolloutSpec), "validate() refuses interventional tests on recorded data"
+        intervention = InterventionSpec(mode=mode, system=source.system, stride=source.stride, batch=source.batch)
+    key = labelled_key(base, schema, transform, int(cfg.seed), fractions, mode)
     safe = transform.spec.replace("+", "_then_")
     where = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe
     if mode != OBSERVATIONAL:
         where = where / mode
-    intervention = None
-    if mode != OBSERVATIONAL:
-        assert isinstance(source, RolloutSpec), "validate() refuses interventional tests on recorded data"
-        intervention = InterventionSpec(mode=mode, system=source.system, stride=source.stride, batch=source.batch)
     return LabelSpec(transform=transform, schema=schema, seed=int(cfg.seed), splits=fractions, key=key,
                      path=where / f"seed{cfg.seed}-{key}.parquet", intervention=intervention)
 

@@ -321,11 +321,12 @@ class CellRun:
         """The files a run read, as MLflow dataset inputs: ``context: (path, content hash, profile)``.
 
         Only a reference is logged (name, digest, source path, a small profile): the files stay
-        where they are, and the digest is the same content hash that names them.
+        where they are, and the digest is the same content hash that names them. A profile's
+        ``name`` names the input (a Minari dataset's ID); else the file's name does.
         """
         inputs = [
             DatasetInput(
-                Dataset(name=Path(path).name, digest=digest, source_type="local",
+                Dataset(name=str(profile.get("name", Path(path).name)), digest=digest, source_type="local",
                         source=json.dumps({"uri": Path(path).resolve().as_uri()}), profile=json.dumps(profile)),
                 tags=[InputTag(MLFLOW_DATASET_CONTEXT, context)],
             )
