@@ -60,7 +60,9 @@ def record(dataset_id: str, env_id: str, episodes: int, max_steps: int, seed: in
     """Record ``episodes`` random-policy episodes of ``env_id`` (at most ``max_steps`` steps each)."""
     minari = minari_module()
     check_id(dataset_id)
-    from minari.data_collector import EpisodeBuffer  # local: an optional dependency, checked just above
+    from minari.data_collector import (
+        EpisodeBuffer,  # local: an optional dependency, checked just above
+    )
 
     env = gym.make(env_id, max_episode_steps=max_steps)
     if dict_keys:

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from symsweep.data.labelled import Labelled
+from symsweep.datasets.minari_store import dataset_dir
 from symsweep.groups.algebra import frame_tag
 from symsweep.stages.discriminate import CellResult, run_tests
 from symsweep.stages.matching import matched_subset
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.sensitivity import ensure_sensitivity
-from symsweep.datasets.minari_store import dataset_dir
 from symsweep.stages.spec import CellSpec, MinariSpec
 from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.sweep.systems import MATCHED
