@@ -17,7 +17,7 @@ $(BIN)/python:
 # and pip never reaches for a multi-GB CUDA build.
 install: $(BIN)/python
 	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q -e '.[dev,dvc]'
+	$(BIN)/pip install -q -e '.[dev,dvc,minari]'
 
 demo: install
 	$(BIN)/python -m symsweep +experiment=quick -m

@@ -1,4 +1,4 @@
-"""``python -m symsweep.schema <env-id>``: a gymnasium env's spaces and a schema skeleton to fill in."""
+"""``python -m symsweep.schema <env-id>`` or ``--minari <dataset-id>``: the spaces and a schema skeleton to fill in."""
 
 import sys
 
