@@ -13,6 +13,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
+from omegaconf import OmegaConf
 
 from symsweep.data.store import read_trajectories
 from symsweep.datasets.minari_store import dataset_dir
@@ -21,7 +23,9 @@ from symsweep.envs.minari_sim import MinariSim
 from symsweep.envs.spaces import layout
 from symsweep.schema.help import main as schema_main
 from symsweep.stages.import_minari import read_minari
+from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.spec import MinariSpec
+from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.sweep.systems import resolve_cell, resolve_source, validate
 from symsweep.util.errors import ConfigError, DataError, SchemaError
 from tests.helpers.config import compose_config
@@ -103,6 +107,28 @@ def test_rows_are_observations_t_with_actions_t_and_the_final_observation_is_dro
     np.testing.assert_array_equal(twin.t, trajs.t)
     for c in trajs.columns:
         np.testing.assert_array_equal(twin.columns[c], trajs.columns[c])
+
+
+def test_a_cell_labels_the_same_data_through_minari_and_through_parquet(root, tmp_path):
+    """What the discriminators see is the same bytes either way, so the verdicts are too."""
+    _mcc("tests/mcc-v0", parquet=tmp_path / "twin.parquet")
+    common = ("transform=reflect_x", f"paths.data={tmp_path / 'data'}")
+    via_minari = resolve_cell(_cfg("env.dataset_id=tests/mcc-v0", *common))
+    schema = {"schema": OmegaConf.to_container(_cfg().env.schema)}
+    (tmp_path / "schema.yaml").write_text(yaml.safe_dump(schema))
+    via_parquet = resolve_cell(compose_config("env=parquet", "policy=recorded", f"env.path={tmp_path / 'twin.parquet'}",
+                                              "env.t_column=null", f"env.schema={tmp_path / 'schema.yaml'}", *common))
+    data = []
+    for cell in (via_minari, via_parquet):
+        source = ensure_trajectories(cell.source)
+        data.append(read_labelled(ensure_labelled(cell.labels, source, cell.source.key), cell.labels.schema))
+    a, b = data
+    np.testing.assert_array_equal(a.label, b.label)
+    np.testing.assert_array_equal(a.split, b.split)
+    np.testing.assert_array_equal(a.trajs.t, b.trajs.t)
+    assert a.trajs.columns.keys() == b.trajs.columns.keys()
+    for c in a.trajs.columns:
+        np.testing.assert_array_equal(a.trajs.columns[c], b.trajs.columns[c])
 
 
 def test_a_dict_dataset_reads_as_its_box_twin(root):
