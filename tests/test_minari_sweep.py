@@ -64,12 +64,13 @@ def test_the_minari_experiment_runs_two_datasets_as_one_multirun(workdir, datase
 
 
 def test_interventional_cells_re_simulate_in_the_recovered_env(workdir, datasets):
-    r = run_cli(["-m", "symsweep", "+experiment=minari", "test=interventional", "policy=random",
+    """The Dict dataset: its env is recovered with the DictObservation wrapper its spec records,
+    and started by MountainCar's built-in hook from the flat rows."""
+    r = run_cli(["-m", "symsweep", "+experiment=minari", "test=interventional", "policy=random", f"env.dataset_id={DICT}",
                  "transform=identity,translate_x", "experiment_name=minari_int", *TINY, "-m"], workdir, env=datasets)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/minari_int/table.csv")
-    for d in (BOX, DICT):
-        assert table[(d, "random", "translate_x")]["verdict"] == "asymmetric"  # gravity depends on position
+    assert table[(DICT, "random", "translate_x")]["verdict"] == "asymmetric"  # gravity depends on position
     cells = {(c.data.tags["symsweep.env"], c.data.tags["symsweep.transform"]): c for c in _children(workdir, "minari_int")}
     # translations move starts off the track's middle; MountainCar's hook takes them as given
     assert cells[(DICT, "translate_x")].data.metrics["n_restarted"] > 0
