@@ -1,7 +1,8 @@
 """The pipeline's stages: plain functions from typed specs (``symsweep.stages.spec``) to outputs.
 
     train_policy  (+ pretrain)         TrainSpec            -> data/policies/<name>.zip
-    rollout       (+ import_dataset)   RolloutSpec | DatasetSpec -> data/rollouts/.../*.parquet
+    rollout       (+ import_dataset,   RolloutSpec | DatasetSpec | MinariSpec
+                     import_minari)                         -> data/rollouts/.../*.parquet
     transform                          LabelSpec + rollout  -> data/labelled/.../*.parquet
     discriminate  (+ matching)         TestSpec + labelled  -> CellResult (recorded by symsweep.tracking.runs)
     report                             MLflow runs          -> outputs/<experiment>/table.*
