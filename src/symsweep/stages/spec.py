@@ -67,8 +67,24 @@ class DatasetSpec:
     path: Path
 
 
+@dataclass(frozen=True)
+class MinariSpec:
+    """A local Minari dataset, to be read through Minari's API into symsweep's layout
+    (``stages/import_minari``): every observation and action column, so that a dataset whose
+    environment can be recovered can also be re-simulated."""
+
+    env_name: str
+    policy_name: str
+    dataset_id: str
+    schema: Schema
+    seed: int
+    key: str  # covers the content of every file of the dataset
+    path: Path
+    digest: str = ""  # a hash of the dataset's files alone: the MLflow dataset input's digest
+
+
 #: Where a cell's trajectories come from.
-Source = RolloutSpec | DatasetSpec
+Source = RolloutSpec | DatasetSpec | MinariSpec
 
 
 #: The test modes (config group ``test``; docs/interventions.md): compare ``g tau`` with
