@@ -16,9 +16,9 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
+from symsweep.data.minari_store import dataset_dir
+from symsweep.data.record_minari import record
 from symsweep.data.store import read_trajectories
-from symsweep.datasets.minari_store import dataset_dir
-from symsweep.datasets.record import record
 from symsweep.envs.minari_sim import MinariSim
 from symsweep.envs.spaces import layout
 from symsweep.schema.help import main as schema_main

@@ -15,7 +15,7 @@ from urllib.parse import urlparse
 import pytest
 from mlflow.tracking import MlflowClient
 
-from symsweep.datasets.record import record
+from symsweep.data.record_minari import record
 from tests.helpers.cli import read_table, run_cli
 
 pytestmark = pytest.mark.slow

@@ -1,9 +1,9 @@
 # A Minari dataset recorded from MountainCarContinuous-v0, with the schema of
 # conf/env/mountain_car.yaml (see there for the physics: the mirror through the valley floor
 # x = -pi/6 is a symmetry of the force law, no translation is). Record one with
-#   python -m symsweep.datasets.record --env MountainCarContinuous-v0 --id symsweep/mountain-car-random-v0
+#   python -m symsweep.data.record_minari --env MountainCarContinuous-v0 --id symsweep/mountain-car-random-v0
 # Its Dict-observation twin ({position, velocity}, flattened by key to the same two columns):
-#   python -m symsweep.datasets.record --env MountainCarContinuous-v0 \
+#   python -m symsweep.data.record_minari --env MountainCarContinuous-v0 \
 #       --id symsweep/mountain-car-dict-random-v0 --dict position=0 velocity=1
 defaults:
   - minari

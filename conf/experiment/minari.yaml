@@ -1,8 +1,8 @@
 # @package _global_
 # Two Minari datasets in one multirun: MountainCarContinuous-v0 under the random policy, one
 # recorded with Box observations and one with Dict observations (docs/bring-your-own.md#minari-datasets).
-#   python -m symsweep.datasets.record --env MountainCarContinuous-v0 --id symsweep/mountain-car-random-v0
-#   python -m symsweep.datasets.record --env MountainCarContinuous-v0 \
+#   python -m symsweep.data.record_minari --env MountainCarContinuous-v0 --id symsweep/mountain-car-random-v0
+#   python -m symsweep.data.record_minari --env MountainCarContinuous-v0 \
 #       --id symsweep/mountain-car-dict-random-v0 --dict position=0 velocity=1
 #   python -m symsweep +experiment=minari -m
 # and, re-simulating from the transformed starts in the datasets' recovered env:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from symsweep.datasets.minari_store import open_dataset
+from symsweep.data.minari_store import open_dataset
 from symsweep.envs.gymnasium_sim import GymnasiumSim
 from symsweep.util.errors import SchemaError
 

@@ -2,7 +2,7 @@
 
 symsweep's trajectories are flat float columns (``obs_0, obs_1, ...``), and a schema names them
 by index. A live gymnasium env (:class:`~symsweep.envs.gymnasium_sim.GymnasiumSim`), a Minari
-dataset recorded from it (:mod:`symsweep.datasets.minari_store`) and the schema helper must all
+dataset recorded from it (:mod:`symsweep.data.minari_store`) and the schema helper must all
 number the same entries the same way, or an interventional test would start the env from
 the wrong entries. This module is that numbering, in one place:
 

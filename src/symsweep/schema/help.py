@@ -60,7 +60,7 @@ def main(argv: list[str]) -> int:
         ap.error("give a gymnasium env ID or --minari <dataset-id>, one of the two")
     if args.minari:
         # local: Minari is an optional extra; the gymnasium path must work without it
-        from symsweep.datasets.minari_store import env_spec_id, open_dataset
+        from symsweep.data.minari_store import env_spec_id, open_dataset
 
         dataset = open_dataset(args.minari)
         env = env_spec_id(dataset)

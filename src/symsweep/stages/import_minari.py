@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from symsweep.data.cache import cached_output
+from symsweep.data.minari_store import open_dataset, spaces
 from symsweep.data.store import write_trajectories
 from symsweep.data.trajectories import Trajectories
-from symsweep.datasets.minari_store import open_dataset, spaces
 from symsweep.stages.spec import MinariSpec
 from symsweep.util.errors import DataError
 from symsweep.util.progress import progress_bar

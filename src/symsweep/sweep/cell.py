@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from symsweep.data.labelled import Labelled
-from symsweep.datasets.minari_store import dataset_dir
+from symsweep.data.minari_store import dataset_dir
 from symsweep.groups.algebra import frame_tag
 from symsweep.stages.discriminate import CellResult, run_tests
 from symsweep.stages.matching import matched_subset

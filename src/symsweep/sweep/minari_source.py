@@ -5,7 +5,7 @@ needs, so the checks a dataset can fail (docs/bring-your-own.md#minari-datasets)
 the sweep is validated, before any work:
 
 * the dataset exists, a supported Minari version wrote it, it has episodes, and its spaces are
-  ones a schema can take (:mod:`symsweep.datasets.minari_store`);
+  ones a schema can take (:mod:`symsweep.data.minari_store`);
 * the schema names only columns the dataset has;
 * the policy fits the test: the observational test reads recorded episodes, so a policy that
   acts would never run (``policy=recorded``, as for ``env=parquet``); the interventional test
@@ -22,7 +22,7 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from symsweep.datasets.minari_store import dataset_dir, dataset_files, open_dataset, spaces
+from symsweep.data.minari_store import dataset_dir, dataset_files, open_dataset, spaces
 from symsweep.envs.minari_sim import MinariSim
 from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.schema.fields import Schema

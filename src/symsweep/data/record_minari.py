@@ -1,4 +1,4 @@
-"""``python -m symsweep.datasets.record``: record a gymnasium env's random-policy episodes as a Minari dataset.
+"""``python -m symsweep.data.record_minari``: record a gymnasium env's random-policy episodes as a Minari dataset.
 
 This is how the Minari worked example and the test suite get datasets whose answer is known:
 the random policy of ``conf/policy/random.yaml`` (isotropic Gaussian actions of scale
@@ -25,7 +25,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from symsweep.datasets.minari_store import check_id, minari_module
+from symsweep.data.minari_store import check_id, minari_module
 from symsweep.envs.dict_obs import DictObservation
 from symsweep.envs.spaces import layout
 from symsweep.util.errors import ConfigError
@@ -100,7 +100,7 @@ def _write_parquet(path: Path, episodes: list[tuple[np.ndarray, np.ndarray]]) ->
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="python -m symsweep.datasets.record", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m symsweep.data.record_minari", description=__doc__.splitlines()[0])
     ap.add_argument("--env", required=True, help="a gymnasium ID with Box actions, e.g. MountainCarContinuous-v0")
     ap.add_argument("--id", required=True, help="the Minari dataset ID to write, e.g. symsweep/mountain-car-random-v0")
     ap.add_argument("--episodes", type=int, default=4000)

@@ -1,1 +1,0 @@
-"""Datasets recorded elsewhere, in the formats RL researchers keep them (Minari)."""
