@@ -31,7 +31,8 @@ from tests.helpers.docs import Command
 # multirun's cells, symsweep.train composes one recipe), and those with an argparse parser.
 HYDRA = {"symsweep", "symsweep.train", "symsweep.evaluate"}
 ARGPARSE = {"symsweep.report": "symsweep.report", "symsweep.compare": "symsweep.compare",
-            "symsweep.export": "symsweep.export", "symsweep.schema": "symsweep.schema.help"}
+            "symsweep.export": "symsweep.export", "symsweep.schema": "symsweep.schema.help",
+            "symsweep.data.record_minari": "symsweep.data.record_minari"}
 MULTIRUN_FLAGS = {"-m", "--multirun"}
 CONF = config_dir()
 

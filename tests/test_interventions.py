@@ -311,7 +311,7 @@ def test_the_report_shows_the_modes_side_by_side_and_the_csv_has_a_test_column()
             _row("interventional", 0.80, "asymmetric")]
     md = to_markdown(rows)
     assert "| transform | rl (observational) | rl (interventional) | rl (replay) |" in md
-    assert "| rotate_z | 81.0 | 80.0 | **50.0** |" in md
+    assert "| rotate_z | 81.0 | 80.0 | **50.0**✓ |" in md
     header = to_csv(rows).splitlines()[0].split(",")
     assert header[:10] == ["env", "policy", "transform", "accuracy", "ci_low", "ci_high", "p_value", "verdict",
                            "n_test", "test"]
