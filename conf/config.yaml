@@ -54,7 +54,10 @@ sensitivity:
 
 control:
   initial_state: true     # run the two-sample test on initial states alone
-  matching: auto          # off | auto (when confounded) | on: re-test on matched starts
+  # auto: a confounded cell is re-run interventionally (<transform>@intervened) where the env
+  # can start from given states; off: never. Matching is then the fallback (recorded data).
+  intervene: auto         # off | auto
+  matching: auto          # off | auto (when confounded and not intervened) | on: re-test on matched starts
 
 # Policies a sweep names by recipe (policy.train) and that are missing are trained before any
 # cell runs, side by side; `overrides` go to every such recipe, e.g. a smoke test's tiny budget:

@@ -9,6 +9,12 @@ this command what moved. By default it compares the latest sweep with the one be
   which is the smallest shift the two tests could tell apart, or
 * it exists in only one of the sweeps.
 
+A transform is compared by its answer, the row every table and group reads
+(:mod:`symsweep.tracking.answers`): a confounded cell by its re-run, so a sweep that now
+answers translate_x interventionally, where it was matched before, reads as one change of
+that transform (``answer``, or ``verdict`` if the verdict moved), not as one row removed and
+another added.
+
 It writes ``outputs/<experiment>/compare.md`` and ``compare.csv`` and exits 1 when any verdict
 changed, so the scheduler can alert on it; 0 otherwise.
 """
@@ -26,6 +32,7 @@ from rich.console import Console
 
 from symsweep.stages.report import collate
 from symsweep.tracking import tables
+from symsweep.tracking.answers import best_answers
 from symsweep.tracking.results import Row
 from symsweep.tracking.runs import Tracker, tracking_uri
 from symsweep.transforms import sort_key
@@ -54,14 +61,26 @@ def _half_width(r: Row) -> float:
     return (r.ci_high - r.ci_low) / 2.0
 
 
+def answers(rows: list[Row]) -> dict[tuple[str, str, str], Row]:
+    """Each (env, policy as labelled, base transform)'s answering row: a confounded cell is
+    compared by its re-run (``@intervened``, else ``@matched``; :mod:`symsweep.tracking.answers`), and a
+    failed cell stands for its transform when nothing else answers it, so a failure is reported."""
+    return {(env, r.policy_label, base): r
+            for (env, _policy, _mode), found in best_answers(rows, failed=True).items() for base, r in found.items()}
+
+
 def diff(baseline: list[Row], candidate: list[Row]) -> list[Change]:
-    a = {(r.env, r.policy_label, r.transform): r for r in baseline}
-    b = {(r.env, r.policy_label, r.transform): r for r in candidate}
+    """The transforms whose answers changed. When another row answers a transform now (a
+    matched re-run replaced by an interventional one, say), its name reads ``old → new`` and,
+    verdict and accuracy unchanged, the change is ``answer``."""
+    a, b = answers(baseline), answers(candidate)
     changes = []
     for key in sorted(a.keys() | b.keys(), key=lambda k: (k[0], sort_key(k[2]), k[1])):
         ra, rb = a.get(key), b.get(key)
+        env, policy, _base = key
         if ra is None or rb is None:
-            changes.append(Change(*key, "added" if ra is None else "removed",
+            r = ra or rb
+            changes.append(Change(env, policy, r.transform, "added" if ra is None else "removed",
                                   ra.verdict if ra else "", rb.verdict if rb else "",
                                   ra.accuracy if ra else math.nan, rb.accuracy if rb else math.nan,
                                   math.nan, math.nan))
@@ -72,9 +91,13 @@ def diff(baseline: list[Row], candidate: list[Row]) -> list[Change]:
             kind = "verdict"
         elif abs(delta) > threshold:
             kind = "accuracy"
+        elif ra.transform != rb.transform:
+            kind = "answer"
         else:
             continue
-        changes.append(Change(*key, kind, ra.verdict, rb.verdict, ra.accuracy, rb.accuracy, delta, threshold))
+        name = rb.transform if ra.transform == rb.transform else f"{ra.transform} → {rb.transform}"
+        changes.append(Change(env, policy, name, kind, ra.verdict, rb.verdict, ra.accuracy, rb.accuracy, delta,
+                              threshold))
     return changes
 
 
@@ -129,7 +152,7 @@ def compare(tracker: Tracker, experiment: str, outputs: Path, baseline: str | No
     rows_a, rows_b = collate(tracker, baseline), collate(tracker, candidate)
     changes = diff(rows_a, rows_b)
     out = Path(outputs) / experiment
-    n_cells = len({(r.env, r.policy_label, r.transform) for r in rows_a + rows_b})
+    n_cells = len(answers(rows_a).keys() | answers(rows_b).keys())
     tables.write_files(out, {"compare.md": to_markdown(changes, experiment, baseline, candidate, n_cells),
                              "compare.csv": to_csv(changes)})
     console = console or Console()

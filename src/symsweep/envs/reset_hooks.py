@@ -86,11 +86,16 @@ def resolve_hook(env_id: str, name: str | None) -> ResetHook:
         if not callable(hook):
             raise SchemaError(f"env.reset_to {name!r} is not a function")
         return hook
-    base = env_id.split("/")[-1].rsplit("-v", 1)[0]
-    if base in BUILT_IN:
-        return BUILT_IN[base]
+    hook = built_in_hook(env_id)
+    if hook is not None:
+        return hook
     raise SchemaError(
         f"env {env_id!r} cannot start from given states, which test=interventional and test=replay need: "
         f"symsweep has built-in hooks for {', '.join(sorted(BUILT_IN))}; name your own as "
         "env.reset_to=module:function, a function (env, obs, rng) -> obs (docs/interventions.md), or use test=observational"
     )
+
+
+def built_in_hook(env_id: str) -> ResetHook | None:
+    """symsweep's own hook for ``env_id`` (any namespace or version), or None."""
+    return BUILT_IN.get(env_id.split("/")[-1].rsplit("-v", 1)[0])

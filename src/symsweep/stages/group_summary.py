@@ -7,8 +7,9 @@ contradiction, a predicted element that a cell found asymmetric. Contradictions 
 logged as warnings: they mean low power or a bug, and must be seen.
 
 Each transform counts once, with the best answer the sweep has for it: the cell as run, or,
-where that cell is confounded (its starts alone differ) and was re-run on matched starts,
-the matched re-run (``<transform>@matched``, shown under that name). Each test mode
+where that cell is confounded (its starts alone differ), its re-run, shown under its name:
+interventional (``<transform>@intervened``) where the simulator restarts from states, else on
+matched starts (``<transform>@matched``); :mod:`symsweep.tracking.answers` decides. Each test mode
 (observational, interventional, replay) gets summaries of its own: the data's group, the closed
 loop's and the environment's.
 """
@@ -16,16 +17,16 @@ loop's and the environment's.
 from __future__ import annotations
 
 import logging
-from collections import defaultdict
 from pathlib import Path
 
 from symsweep.groups.algebra import GroupSummary, frame_from_tag, refutations, summarise_group
 from symsweep.groups.gspaces import escnn_gspace
 from symsweep.schema.fields import Frame
 from symsweep.tracking import tables
+from symsweep.tracking.answers import best_answers
 from symsweep.tracking.results import Row
 from symsweep.tracking.runs import ENV, FRAME
-from symsweep.verdicts.rule import CONFOUNDED, FAILED, UNDERPOWERED
+from symsweep.verdicts.rule import UNDERPOWERED
 
 log = logging.getLogger(__name__)
 
@@ -49,17 +50,9 @@ def _best(r: Row) -> float:
 
 
 def _answers(rows: list[Row]) -> dict[tuple[str, str, str], dict[str, Row]]:
-    """Per (env, policy, test mode), each base transform's row: the matched re-run replaces a
-    confounded one."""
-    out: dict[tuple[str, str, str], dict[str, Row]] = defaultdict(dict)
-    for r in sorted(rows, key=lambda r: "@" in r.transform):  # plain rows first
-        if r.verdict == FAILED:
-            continue
-        base = r.transform.partition("@")[0]
-        current = out[(r.env, r.policy, r.test)].get(base)
-        if current is None or (current.verdict == CONFOUNDED and "@" in r.transform):
-            out[(r.env, r.policy, r.test)][base] = r
-    return out
+    """Per (env, policy, test mode), each base transform's row: a re-run replaces a confounded
+    one, the interventional before the matched (the one choice every reader makes)."""
+    return best_answers(rows)
 
 
 def refute(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> None:

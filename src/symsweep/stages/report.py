@@ -28,6 +28,7 @@ from symsweep.stages.group_summary import frames_of, refute, write_groups
 from symsweep.stages.scans import write_scans
 from symsweep.stages.spec import MODES, OBSERVATIONAL, VerdictSpec
 from symsweep.tracking import tables
+from symsweep.tracking.answers import mark_best
 from symsweep.tracking.plots import heatmap
 from symsweep.tracking.results import Row
 from symsweep.tracking.runs import (
@@ -107,7 +108,8 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
     Each row is decided again here, after Holm's correction across every row of the sweep
     (the family the report names): a sweep of twenty cells tests twenty hypotheses, and its
     "asymmetric" and "symmetric" verdicts must hold for the table as a whole. Then a symmetric
-    row that another row refutes becomes underpowered (:func:`~symsweep.stages.group_summary.refute`)."""
+    row that another row refutes becomes underpowered (:func:`~symsweep.stages.group_summary.refute`), and each
+    transform's answering row is marked (``best_answer``, :mod:`symsweep.tracking.answers`)."""
     groups: dict[tuple[str, str, str, str], list] = defaultdict(list)
     for r in _latest_per_cell(children):
         t = r.data.tags
@@ -133,6 +135,7 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
     _correct_for_sweep(rows, rules)
     live = [rule for rule in rules if rule is not None]
     refute(rows, frames_of(children), live[0].margin if live else 0.05)
+    mark_best(rows)
     rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy, MODES.index(r.test) if r.test in MODES else 9))
     return rows
 
@@ -245,7 +248,9 @@ def _grid(rows: list[Row]) -> dict[str, tuple[list[str], list[str], dict[tuple[s
 
 LEGEND = ("GRU test accuracy (%); bold: symmetric (both discriminators inside 0.5±margin, planted violation detected); "
           "° underpowered (no difference, but no power shown); ? inconclusive; † confounded (initial states differ); "
-          "✗ failed. Verdicts are Holm-corrected over the sweep's cells.")
+          "✗ failed. A confounded transform is answered by its re-run below it: @intervened (from the transformed "
+          "starts) where the simulator restarts from states, else @matched (table.csv: best_answer). "
+          "Verdicts are Holm-corrected over the sweep's cells, re-runs included.")
 
 
 def _pivot(rows: list[Row], bold: tuple[str, str]) -> list[tuple[str, list[str], list[list[str]]]]:

@@ -162,6 +162,11 @@ class CellSpec:
     key: str  # a hash of everything that decides the result: reruns look cells up by it
     matched_key: str
     pool_key: str  # the key without the seed: cells sharing it are repeats the report may pool
+    #: the cell's interventional labelling, for its ``@intervened`` re-run when it reads
+    #: confounded: None where it gets none (the env cannot restart from given states, the cell
+    #: is not observational, or ``control.intervene=off``), and matching is then its re-run
+    intervened: LabelSpec | None = None
+    intervened_key: str = ""
     params: dict[str, Any] = field(default_factory=dict)  # what the cell's MLflow run records
     config_yaml: str = ""  # the resolved config, stored with the run
 

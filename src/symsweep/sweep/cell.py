@@ -2,14 +2,22 @@
 
 This is what a Hydra job runs, on a :class:`~symsweep.stages.spec.CellSpec` its edge resolved. It
 skips a cell that already finished under this sweep, reuses (without retraining) a cell that
-finished identically in an earlier sweep, and otherwise runs and records it; a confounded cell
-then gets a matched re-run where the environment declares where its starts lie.
+finished identically in an earlier sweep, and otherwise runs and records it.
+
+A confounded cell (its starts alone tell the classes apart) says nothing about the dynamics,
+so it is re-run (:func:`reruns` decides which): interventionally, the same cell with class 1
+simulated anew from the transformed starts (``<transform>@intervened``), wherever the env can
+start from given states; else on matched starts (``<transform>@matched``), where the env
+declares where its starts lie. Matching is skipped where the interventional re-run can run:
+it keeps only the starts the classes share, and would spend a share of Holm's level on the
+weaker answer. Each re-run is a child run of the sweep beside the raw cell, with a key of its
+own, so a rerun of the sweep reuses it.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from symsweep.data.labelled import Labelled
@@ -18,9 +26,9 @@ from symsweep.stages.discriminate import CellResult, run_tests
 from symsweep.stages.matching import matched_subset
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.stages.sensitivity import ensure_sensitivity
-from symsweep.stages.spec import CellSpec
+from symsweep.stages.spec import INTERVENTIONAL, CellSpec, TestSpec
 from symsweep.stages.transform import ensure_labelled, read_labelled
-from symsweep.sweep.systems import MATCHED
+from symsweep.tracking.answers import INTERVENED, MATCHED
 from symsweep.tracking.runs import (
     DATA_HASH,
     FRAME,
@@ -76,11 +84,36 @@ def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
         result = _record(where, spec, spec.key, "", *loaded)
         verdict = result.verdict
         summaries.append(CellSummary(variant_name(spec), verdict, result.test.accuracy, "ran"))
-    if spec.matching == "on" or (spec.matching == "auto" and verdict == CONFOUNDED):
-        matched = _matched_rerun(spec, where, loaded)
-        if matched is not None:
-            summaries.append(matched)
+    for variant in reruns(spec, verdict):
+        rerun = _intervened_rerun(spec, where) if variant == INTERVENED else _matched_rerun(spec, where, loaded)
+        if rerun is not None:
+            summaries.append(rerun)
     return summaries
+
+
+def reruns(spec: CellSpec, verdict: str) -> tuple[str, ...]:
+    """The re-runs a cell gets once it reads ``verdict``: ``@intervened`` if it is confounded
+    and can be re-simulated; ``@matched`` if matching is on, or is auto and the cell is
+    confounded with no interventional re-run to answer it (recorded data, or
+    ``control.intervene=off``)."""
+    intervened = verdict == CONFOUNDED and spec.intervened is not None
+    matched = spec.matching == "on" or (spec.matching == "auto" and verdict == CONFOUNDED and not intervened)
+    return tuple(v for v, wanted in ((INTERVENED, intervened), (MATCHED, matched)) if wanted)
+
+
+def _intervened_rerun(spec: CellSpec, where: Where) -> CellSummary:
+    """The confounded cell again, interventionally: on its own splits and labels, class 1
+    re-simulated from g applied to the starts, so both classes start alike (stages/intervene)."""
+    name = variant_name(spec, INTERVENED)
+    done = _finished(where, spec.intervened_key, name)
+    if done is not None:
+        return done
+    assert spec.intervened is not None, "reruns() asks for @intervened only where it can run"
+    rerun = replace(spec, labels=spec.intervened)
+    data, inputs = _labelled(rerun)
+    result = _record(where, rerun, spec.intervened_key, INTERVENED, data, inputs,
+                     test=replace(spec.test, mode=INTERVENTIONAL))
+    return CellSummary(name, result.verdict, result.test.accuracy, "ran")
 
 
 def _matched_rerun(spec: CellSpec, where: Where, loaded: tuple[Labelled, Inputs] | None) -> CellSummary | None:
@@ -147,8 +180,13 @@ def _finished(where: Where, key: str, name: str) -> CellSummary | None:
 
 
 def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled, inputs: Inputs,
-            extra_params: dict | None = None) -> CellResult:
-    """Run the tests on ``data`` inside the cell's MLflow run, which records them (or the failure)."""
+            extra_params: dict | None = None, test: TestSpec | None = None) -> CellResult:
+    """Run the tests on ``data`` inside the cell's MLflow run, which records them (or the failure).
+
+    ``test`` is the test a re-run makes (``@intervened``: the interventional one); the run is
+    still tagged with the cell's own mode, so the report counts it in the cell's Holm family
+    and places it beside the cell, as a re-run of the same question."""
+    test = test or spec.test
     name = variant_name(spec, variant)
     transform_name = spec.transform + variant
     mode = spec.test.mode
@@ -158,19 +196,21 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
     shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed, mode)
     with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,
-                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, **(extra_params or {})},
+                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, "test.mode": test.mode,
+                        **(extra_params or {})},
                # interventional modes: how the transformed starts fared (stages/intervene)
                metrics=dict(data.trajs.meta.get("starts") or {}))
         run.log_datasets(inputs)
         with progress_bar() as bar:
             # Counted in gradient steps: training may stop early, after its min_steps floor.
-            task = bar.add_task(f"train {transform_name}", total=spec.test.discriminator.max_steps)
-            result = run_tests(data, spec.labels.schema, spec.test,
+            task = bar.add_task(f"train {transform_name}", total=test.discriminator.max_steps)
+            result = run_tests(data, spec.labels.schema, test,
                                on_epoch=lambda step, *_: bar.update(task, completed=step))
         # The power this cell's "symmetric" would need: shared by every cell of this source
-        # (a matched cell's data is smaller, so it gets its own, at its sizes).
+        # (a matched cell's data is smaller, so it gets its own, at its sizes; an intervened one
+        # keeps every trajectory of the cell).
         result.sensitivity = ensure_sensitivity(spec.sensitivity, spec.test, inputs["rollout"][0], spec.source.key,
-                                                like=data if variant else None)
+                                                like=data if variant == MATCHED else None)
         run.log_result(result, name, spec.config_yaml)
     t, i = result.test, result.init
     init_txt = f", initial states {i.accuracy:.1%} on {result.init_field} ({i.verdict})" if i is not None else ""

@@ -18,18 +18,17 @@ from pathlib import Path
 from typing import Any
 
 from hydra.errors import InstantiationException
-from hydra.utils import get_class, instantiate
+from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.envs.base import BatchedSim
-from symsweep.envs.gymnasium_sim import GymnasiumSim
-from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.policies.base import Policy
 from symsweep.policies.sb3 import canonical_path, normalizer_path
 from symsweep.schema.fields import Schema
 from symsweep.schema.parse import parse_schema
 from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.spec import (
+    INTERVENTIONAL,
     MODES,
     OBSERVATIONAL,
     CellSpec,
@@ -44,6 +43,8 @@ from symsweep.stages.spec import (
     VerdictSpec,
 )
 from symsweep.stages.transform import labelled_key
+from symsweep.sweep.restartable import can_restart, check_restartable
+from symsweep.tracking.answers import INTERVENED_KEY, MATCHED_KEY
 from symsweep.tracking.runs import run_name
 from symsweep.transforms import Transform, parse_transform
 from symsweep.util.containers import flatten, plain
@@ -53,10 +54,9 @@ from symsweep.verdicts.devices import resolve_device
 from symsweep.verdicts.discriminator import RUNTIME_ONLY, DiscriminatorConfig
 from symsweep.verdicts.summary_discriminator import TreesConfig
 
-MATCHED = "@matched"
-#: The matched re-run's key variant: changes whenever the matching method does, so results of
-#: an older method are never reused. "cem": coarsened exact matching on the start.
-MATCHED_KEY = MATCHED + ":cem"
+#: ``control.intervene``: re-run a confounded cell interventionally where the env can restart
+#: from given states (auto), or never (off; matching then answers it where it can).
+INTERVENE_CHOICES = ("auto", "off")
 
 
 # ---------------------------------------------------------------------- live objects
@@ -155,7 +155,19 @@ def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     transform = parse_transform(cfg.transform.spec, schema)
     if mode_of(cfg) != OBSERVATIONAL:
         check_restartable(cfg.env, mode_of(cfg))
+    else:
+        intervenes(cfg)  # a bad control.intervene, or an env.reset_to that does not import
     return schema, transform
+
+
+def intervenes(cfg: DictConfig) -> bool:
+    """Whether a confounded cell of ``cfg`` gets its ``@intervened`` re-run: an observational
+    cell, ``control.intervene=auto``, and an env that can start from given states."""
+    choice = str(cfg.control.get("intervene", "auto"))
+    if choice not in INTERVENE_CHOICES:
+        raise SchemaError(f"control.intervene {choice!r} is not a choice; use control.intervene=auto or "
+                          "control.intervene=off")
+    return choice == "auto" and mode_of(cfg) == OBSERVATIONAL and can_restart(cfg.env)
 
 
 def mode_of(cfg: DictConfig) -> str:
@@ -164,24 +176,6 @@ def mode_of(cfg: DictConfig) -> str:
     if mode not in MODES:
         raise SchemaError(f"test.mode {mode!r} is not a test mode; pick test={', test='.join(MODES)}")
     return mode
-
-
-def check_restartable(env_cfg: DictConfig, mode: str) -> None:
-    """An interventional mode needs a simulator that starts from given states: say so before
-    any work is done, naming the env and what to do."""
-    if env_cfg.get("path"):
-        raise SchemaError(f"test={mode} re-simulates from transformed starts, but env {env_cfg.name} replays recorded "
-                          "trajectories (a Parquet dataset) and has no simulator; use test=observational")
-    target = str(env_cfg.sim.get("_target_", ""))
-    try:
-        cls = get_class(target)
-    except Exception as e:  # noqa: BLE001 - hydra raises several kinds for a bad path
-        raise SchemaError(f"env {env_cfg.name}: sim._target_ {target!r} does not import: {e}") from None
-    if issubclass(cls, GymnasiumSim):
-        resolve_hook(str(env_cfg.sim.id), env_cfg.sim.get("reset_to"))
-    elif not (issubclass(cls, BatchedSim) and cls.can_reset_to()):
-        raise SchemaError(f"test={mode} needs env {env_cfg.name}'s simulator {target} to start from given states, and it "
-                          "has no reset_to(obs, rng) (symsweep.envs.base.BatchedSim); add one, or use test=observational")
 
 
 # ---------------------------------------------------------------------- input files
@@ -261,11 +255,17 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "verdict": plain(cfg.verdict),
         "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},
         "sensitivity": plain(cfg.sensitivity),
-        "control": plain(cfg.control),
+        # Whether a re-run follows decides nothing of the cell itself (the re-runs have keys of their own).
+        "control": {k: v for k, v in plain(cfg.control).items() if k != "intervene"},
         "seed": int(cfg.seed),
         "inputs": input_fingerprint(cfg) if inputs is None else inputs,
         "variant": variant,
     } | ({"test": mode_of(cfg)} if mode_of(cfg) != OBSERVATIONAL else {})  # observational keys as before
+
+
+def intervened_key(cfg: DictConfig, inputs: Fingerprint = None) -> str:
+    """The ``@intervened`` re-run's key: the cell's content, tested interventionally."""
+    return content_hash(_cell_content(cfg, INTERVENED_KEY, inputs) | {"test": INTERVENTIONAL})
 
 
 def cell_name(cfg: DictConfig, variant: str = "") -> str:
@@ -348,6 +348,7 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
     schema, transform = validate(cfg)
     inputs = input_fingerprint(cfg)  # hashed once: every key below covers the same files
     source = resolve_source(cfg, inputs)
+    intervened = intervenes(cfg)
     return CellSpec(
         env_name=str(cfg.env.name),
         policy_name=str(cfg.policy.name),
@@ -362,6 +363,9 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         init_support=tuple(plain(cfg.env.get("init_support")) or ()),
         key=cell_key(cfg, inputs=inputs),
         matched_key=cell_key(cfg, MATCHED_KEY, inputs),
+        # The same cell with class 1 re-simulated from the transformed starts (its @intervened re-run).
+        intervened=resolve_labels(cfg, source, schema, transform, INTERVENTIONAL) if intervened else None,
+        intervened_key=intervened_key(cfg, inputs) if intervened else "",
         pool_key=pool_key(cfg, inputs),
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
         params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator", "trees",

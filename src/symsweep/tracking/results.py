@@ -41,6 +41,9 @@ class Row:
     planted_required: float = float("nan")  # what "symmetric" needed (NaN: no planted control)
     test: str = "observational"  # the test mode (config group ``test``): a row per mode
     refuted_by: str = ""  # why a cell that read symmetric is underpowered: another cell refutes it
+    #: the row that answers its transform (symsweep.tracking.answers): the cell as run, or the
+    #: re-run its confound called for (``@intervened``, else ``@matched``)
+    best_answer: bool = False
 
     @property
     def policy_label(self) -> str:
