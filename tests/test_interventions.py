@@ -324,7 +324,8 @@ def test_the_report_shows_the_modes_side_by_side_and_the_csv_has_a_test_column()
 @pytest.mark.slow
 def test_a_sweep_over_the_three_modes_through_the_cli(tmp_path):
     """``test=observational,interventional,replay -m``: one row per mode, side by side, and
-    the interventional rows neither confounded nor matched; refused modes exit non-zero."""
+    the interventional rows neither confounded nor matched, the confounded observational one
+    answered by its ``@intervened`` re-run (no ``@matched``); refused modes exit non-zero."""
     import csv
 
     from tests.helpers.cli import run_cli
@@ -336,10 +337,13 @@ def test_a_sweep_over_the_three_modes_through_the_cli(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     with open(tmp_path / "outputs/modes/table.csv") as fh:
         table = list(csv.DictReader(fh))
-    assert {(row["transform"], row["test"]) for row in table if not row["transform"].endswith("@matched")} == {
+    assert {(row["transform"], row["test"]) for row in table if "@" not in row["transform"]} == {
         (t, m) for t in ("identity", "translate_x") for m in ("observational", "interventional", "replay")}
+    raw = next(row for row in table if (row["transform"], row["test"]) == ("translate_x", "observational"))
+    # a confounded cell's re-run is interventional, in the cell's own family; nothing is matched
+    assert {(row["transform"], row["test"]) for row in table if "@" in row["transform"]} == (
+        {("translate_x@intervened", "observational")} if raw["verdict"] == "confounded" else set())
     assert all(row["verdict"] != "confounded" for row in table if row["test"] != "observational")
-    assert all(row["test"] == "observational" for row in table if row["transform"].endswith("@matched"))
     assert "| transform | random (observational) | random (interventional) | random (replay) |" in (
         tmp_path / "outputs/modes/table.md").read_text()
     assert list((tmp_path / "data/labelled/billiard/random/translate_x").glob("interventional/seed0-*.parquet"))

@@ -3,7 +3,9 @@
 Billiard in a square box is exactly D4-symmetric, so without gravity identity, C2, C4 and the
 axis reflections must come out symmetric, while C3, C8 and a general rotation must not. Gravity
 along -y leaves only the x reflection. Starts drawn in a disc are not translation-invariant,
-so translate_x must be flagged confounded, and on matched starts the initial-state control must go quiet.
+so translate_x must be flagged confounded. Billiard starts from given states, so the sweep re-runs
+it interventionally (``translate_x@intervened``), where the initial-state control must go quiet,
+and runs no matched cell.
 """
 
 from __future__ import annotations
@@ -33,13 +35,15 @@ def test_billiard_without_gravity(fresh_workdir):
     for t in ("c3", "c8", "rotate"):
         assert verdict[t] == "asymmetric", (t, table[("billiard", "random", t)])
     assert verdict["translate_x"] == "confounded"
-    # Matching must make the starts indistinguishable (the initial-state control goes quiet),
-    # and the translation must then read asymmetric: a translated trajectory bounces where no
-    # wall is, and 52.5% of them leave the box. The GRU alone once read it symmetric (49.9%,
-    # n_test 832, best epoch 0 after ~100 gradient steps); issue 12's rule may not.
-    matched = table[("billiard", "random", "translate_x@matched")]
-    assert abs(float(matched["init_accuracy"]) - 0.5) < 0.05, matched
-    assert matched["verdict"] == "asymmetric", matched
+    # The interventional re-run starts both classes from the translated starts (the
+    # initial-state control goes quiet), and the translation must then read asymmetric: a
+    # translated ball bounces where no wall is. It answers translate_x; matching is not run.
+    intervened = table[("billiard", "random", "translate_x@intervened")]
+    assert abs(float(intervened["init_accuracy"]) - 0.5) < 0.05, intervened
+    assert intervened["verdict"] == "asymmetric", intervened
+    assert int(intervened["n_test"]) == 2250  # every trajectory, where matching kept a part
+    assert intervened["best_answer"] == "True" and table[("billiard", "random", "translate_x")]["best_answer"] == "False"
+    assert not any(t.endswith("@matched") for (_, _, t) in table)
     row = table[("billiard", "random", "identity")]
     assert float(row["ci_low"]) <= float(row["accuracy"]) <= float(row["ci_high"])
     assert int(row["n_test"]) == 2250
@@ -61,7 +65,7 @@ def test_billiard_without_gravity(fresh_workdir):
     parents = [x for x in runs if x.data.tags.get("symsweep.role") == "sweep"]
     children = [x for x in runs if x.data.tags.get("symsweep.role") == "cell"]
     assert len(parents) == 1 and parents[0].info.status == "FINISHED"
-    assert len(children) == 10  # nine transforms plus the matched translate_x
+    assert len(children) == 10  # nine transforms plus the intervened translate_x
     assert all(c.data.tags["mlflow.parentRunId"] == parents[0].info.run_id for c in children)
     assert all(c.info.status == "FINISHED" for c in children)
     c4 = next(c for c in children if c.data.tags["symsweep.transform"] == "c4")

@@ -199,7 +199,7 @@ def test_tiny_uav_sweep_end_to_end(workdir):
     )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/uav_wind/table.csv")
-    # Confounded cells may add their matched re-run as an extra row.
+    # Confounded cells add their interventional re-run (<transform>@intervened) as an extra row.
     assert {("uav_wind", "random", t) for t in ("identity", "rotate_x", "reflect_z")} <= set(table)
     assert all(row["verdict"] != "failed" for row in table.values())
     (rollout,) = (workdir / "data/rollouts/uav_wind/random").glob("*.parquet")
