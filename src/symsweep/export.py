@@ -33,7 +33,7 @@ from symsweep.util.errors import ConfigError, SymsweepError
 
 
 def group_file(summary: GroupSummary, schema_spec: dict[str, Any], source: dict[str, Any]) -> GroupFile:
-    """The group file of one summary: its generators (variants such as ``@matched`` stripped:
+    """The group file of one summary: its generators (variants such as ``@intervened`` stripped:
     they name how a cell was run, not the element), on ``schema_spec``."""
     if summary.group.name == "trivial":
         raise ConfigError(f"{summary.env}/{summary.policy} ({summary.mode}): no element about the rotation axis "

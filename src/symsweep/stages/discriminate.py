@@ -12,7 +12,9 @@ Two tests run on the same splits:
   together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
   start position under a translation) is easily lost among many unrelated features.
 
-When the control fires, :mod:`symsweep.stages.matching` gives the cell a matched re-run;
+When the control fires, the sweep re-runs the cell (:mod:`symsweep.sweep.cell`): interventionally
+where the env restarts from states (:mod:`symsweep.stages.intervene`), else on matched starts
+(:mod:`symsweep.stages.matching`);
 :mod:`symsweep.stages.sensitivity` shows, on planted violations, what the test can detect.
 
 The control is cached by the content of what it reads (the first steps, labels and splits,
