@@ -110,7 +110,10 @@ def cell(tmp_path_factory):
 
 def test_a_confounded_simulator_cell_is_intervened_and_not_matched(cell):
     assert cell.intervened is not None and cell.intervened.intervention.mode == "interventional"
-    assert cell.intervened.path.parent.name == "interventional"  # the test=interventional cell's file
+    # the test=interventional cell's labelling (same key), outside data/labelled (DVC's transform stage's)
+    inter = resolve_cell(compose_config("transform=translate_x", "test=interventional",
+                                        f"paths.data={cell.intervened.path.parents[5]}"))
+    assert cell.intervened.key == inter.labels.key and cell.intervened.path.parts[-6] == "reruns"
     assert reruns(cell, C) == (INTERVENED,)
     assert reruns(cell, A) == reruns(cell, S) == ()
     assert reruns(replace(cell, matching="on"), C) == (INTERVENED, MATCHED)  # asked for: both

@@ -66,7 +66,9 @@ def test_a_confounded_billiard_cell_is_decided_interventionally_and_not_matched(
     assert intervened.data.params["test.mode"] == "interventional"
     assert cells["translate_x"].data.params["test.mode"] == "observational"
     assert {"starts_altered_fraction", "n_restarted"} <= set(intervened.data.metrics)
-    assert list((workdir / "data/labelled/billiard/random/translate_x").glob("interventional/seed0-*.parquet"))
+    # made by the sweep, beside (not inside) data/labelled, the DVC transform stage's output
+    assert list((workdir / "data/reruns/billiard/random/translate_x").glob("interventional/seed0-*.parquet"))
+    assert not (workdir / "data/labelled/billiard/random/translate_x/interventional").exists()
 
     # A rerun trains nothing: the finished re-run is reused like any cell.
     again = run_cli(["-m", "symsweep", *TINY, "-m"], workdir)

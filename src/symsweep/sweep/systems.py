@@ -305,11 +305,14 @@ def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
 
 
 def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: Transform,
-                   mode: str = OBSERVATIONAL) -> LabelSpec:
+                   mode: str = OBSERVATIONAL, under: str = "labelled") -> LabelSpec:
+    """``under``: the folder of ``paths.data`` it goes in. A re-run's files go in ``reruns``, not
+    in ``labelled``, which is the DVC transform stage's output: the sweep (its discriminate
+    stage) makes them, only for the cells that read confounded."""
     fractions = {k: float(v) for k, v in cfg.data.splits.items()}
     key = labelled_key(source.key, schema, transform, int(cfg.seed), fractions, mode)
     safe = transform.spec.replace("+", "_then_")
-    where = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe
+    where = Path(cfg.paths.data) / under / cfg.env.name / cfg.policy.name / safe
     if mode != OBSERVATIONAL:
         where = where / mode
     intervention = None
@@ -364,7 +367,7 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         key=cell_key(cfg, inputs=inputs),
         matched_key=cell_key(cfg, MATCHED_KEY, inputs),
         # The same cell with class 1 re-simulated from the transformed starts (its @intervened re-run).
-        intervened=resolve_labels(cfg, source, schema, transform, INTERVENTIONAL) if intervened else None,
+        intervened=resolve_labels(cfg, source, schema, transform, INTERVENTIONAL, "reruns") if intervened else None,
         intervened_key=intervened_key(cfg, inputs) if intervened else "",
         pool_key=pool_key(cfg, inputs),
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
