@@ -113,7 +113,7 @@ def test_train_stage_writes_a_policy_that_acts_and_skips_an_unchanged_recipe(tmp
 
 
 def test_policy_file_and_its_statistics_are_inputs_of_the_cell(tmp_path):
-    from symsweep.sweep.systems import input_files
+    from symsweep.sweep.inputs import input_files
 
     cfg = _cfg("env=uav_wind", "policy=rl_uav", f"paths.data={tmp_path}")
     assert [p.name for p in input_files(cfg)] == ["uav_rl.zip", "uav_rl.vecnormalize.pkl", "uav_rl.canonical.yaml"]

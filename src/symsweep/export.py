@@ -37,7 +37,7 @@ from symsweep.util.errors import ConfigError, SymsweepError
 
 
 def _names(elements: list) -> list[str]:
-    """Generators as transform specs: variants such as ``@matched`` name how a cell was run, not the element."""
+    """Generators as transform specs: variants such as ``@intervened`` or ``@matched`` name how a cell was run, not the element."""
     return [e.name.partition("@")[0] for e in elements]
 
 

@@ -11,7 +11,7 @@ training env's :class:`~symsweep.canonical.wrappers.CanonicalVecEnv` did.
 
 Stochastic SB3 policies sample with torch's global generator, so before every batch the
 policy reseeds torch from the rollout's own rng: the same seed gives the same actions.
-The file's content hash is part of the rollout and cell keys (``systems.input_fingerprint``),
+The file's content hash is part of the rollout and cell keys (``symsweep.sweep.inputs.input_fingerprint``),
 so retraining it (a new file) makes new rollouts and new cells, and nothing else.
 """
 

@@ -10,7 +10,6 @@ decides the output it names.
 
 from __future__ import annotations
 
-import glob
 from collections.abc import Mapping
 from dataclasses import replace
 from functools import partial
@@ -18,18 +17,16 @@ from pathlib import Path
 from typing import Any
 
 from hydra.errors import InstantiationException
-from hydra.utils import get_class, instantiate
+from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from symsweep.envs.base import BatchedSim
-from symsweep.envs.gymnasium_sim import GymnasiumSim
-from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.policies.base import Policy
-from symsweep.policies.sb3 import canonical_path, normalizer_path
 from symsweep.schema.fields import Schema
 from symsweep.schema.parse import parse_schema
 from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.spec import (
+    INTERVENTIONAL,
     MODES,
     OBSERVATIONAL,
     CellSpec,
@@ -45,20 +42,22 @@ from symsweep.stages.spec import (
     VerdictSpec,
 )
 from symsweep.stages.transform import labelled_key
-from symsweep.sweep.minari_source import check_minari, is_minari, minari_files, resolve_minari
+from symsweep.sweep.inputs import dataset_files, input_fingerprint
+from symsweep.sweep.minari_source import check_minari, is_minari, resolve_minari
+from symsweep.sweep.restartable import can_restart, check_restartable
+from symsweep.tracking.answers import INTERVENED_KEY, MATCHED_KEY
 from symsweep.tracking.runs import run_name
 from symsweep.transforms import Transform, parse_transform
 from symsweep.util.containers import flatten, plain
-from symsweep.util.errors import DataError, SchemaError, SymsweepError
-from symsweep.util.seeding import content_hash, file_hash
+from symsweep.util.errors import SchemaError, SymsweepError
+from symsweep.util.seeding import content_hash
 from symsweep.verdicts.devices import resolve_device
 from symsweep.verdicts.discriminator import RUNTIME_ONLY, DiscriminatorConfig
 from symsweep.verdicts.summary_discriminator import TreesConfig
 
-MATCHED = "@matched"
-#: The matched re-run's key variant: changes whenever the matching method does, so results of
-#: an older method are never reused. "cem": coarsened exact matching on the start.
-MATCHED_KEY = MATCHED + ":cem"
+#: ``control.intervene``: re-run a confounded cell interventionally where the env can restart
+#: from given states (auto), or never (off; matching then answers it where it can).
+INTERVENE_CHOICES = ("auto", "off")
 
 
 # ---------------------------------------------------------------------- live objects
@@ -171,7 +170,21 @@ def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
         check_minari(cfg, schema, mode_of(cfg))  # the dataset, its columns, the policy, its recovered env
     elif mode_of(cfg) != OBSERVATIONAL:
         check_restartable(cfg.env, mode_of(cfg))
+    else:
+        intervenes(cfg)  # a bad control.intervene, or an env.reset_to that does not import
     return schema, transform
+
+
+def intervenes(cfg: DictConfig) -> bool:
+    """Whether a confounded cell of ``cfg`` gets its ``@intervened`` re-run: an observational
+    cell, ``control.intervene=auto``, and an env that can start from given states. A Minari
+    dataset falls back to matching, as Parquet does: it records no policy to close the loop."""
+    choice = str(cfg.control.get("intervene", "auto"))
+    if choice not in INTERVENE_CHOICES:
+        raise SchemaError(f"control.intervene {choice!r} is not a choice; use control.intervene=auto or "
+                          "control.intervene=off")
+    return (choice == "auto" and mode_of(cfg) == OBSERVATIONAL and not is_minari(cfg.env)
+            and can_restart(cfg.env))
 
 
 def mode_of(cfg: DictConfig) -> str:
@@ -180,53 +193,6 @@ def mode_of(cfg: DictConfig) -> str:
     if mode not in MODES:
         raise SchemaError(f"test.mode {mode!r} is not a test mode; pick test={', test='.join(MODES)}")
     return mode
-
-
-def check_restartable(env_cfg: DictConfig, mode: str) -> None:
-    """An interventional mode needs a simulator that starts from given states: say so before
-    any work is done, naming the env and what to do."""
-    if env_cfg.get("path"):
-        raise SchemaError(f"test={mode} re-simulates from transformed starts, but env {env_cfg.name} replays recorded "
-                          "trajectories (a Parquet dataset) and has no simulator; use test=observational")
-    target = str(env_cfg.sim.get("_target_", ""))
-    try:
-        cls = get_class(target)
-    except Exception as e:  # noqa: BLE001 - hydra raises several kinds for a bad path
-        raise SchemaError(f"env {env_cfg.name}: sim._target_ {target!r} does not import: {e}") from None
-    if issubclass(cls, GymnasiumSim):
-        resolve_hook(str(env_cfg.sim.id), env_cfg.sim.get("reset_to"))
-    elif not (issubclass(cls, BatchedSim) and cls.can_reset_to()):
-        raise SchemaError(f"test={mode} needs env {env_cfg.name}'s simulator {target} to start from given states, and it "
-                          "has no reset_to(obs, rng) (symsweep.envs.base.BatchedSim); add one, or use test=observational")
-
-
-# ---------------------------------------------------------------------- input files
-
-
-def input_files(cfg: DictConfig) -> list[Path]:
-    """Files whose contents decide the data: a Parquet dataset, a policy's weights."""
-    files: list[Path] = []
-    if cfg.env.get("path"):
-        files += dataset_files(cfg.env)
-    if is_minari(cfg.env):
-        files += minari_files(cfg.env)
-    agent = cfg.policy.get("agent")
-    if agent is not None and agent.get("path"):
-        files += [Path(agent.path), normalizer_path(agent.path), canonical_path(agent.path)]
-    return files
-
-
-def input_fingerprint(cfg: DictConfig) -> dict[str, str]:
-    """Content hashes of :func:`input_files`, so a changed file means new rollouts and cells."""
-    return {str(f): file_hash(f) for f in input_files(cfg) if f.is_file()}
-
-
-def dataset_files(env_cfg: DictConfig) -> list[Path]:
-    pattern = str(env_cfg.path)
-    files = sorted(Path(p) for p in glob.glob(pattern))
-    if not files:
-        raise DataError(f"env.path {pattern!r} matches no files; check the path or glob")
-    return files
 
 
 # ---------------------------------------------------------------------- keys and names
@@ -279,11 +245,17 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "verdict": plain(cfg.verdict),
         "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},
         "sensitivity": plain(cfg.sensitivity),
-        "control": plain(cfg.control),
+        # Whether a re-run follows decides nothing of the cell itself (the re-runs have keys of their own).
+        "control": {k: v for k, v in plain(cfg.control).items() if k != "intervene"},
         "seed": int(cfg.seed),
         "inputs": input_fingerprint(cfg) if inputs is None else inputs,
         "variant": variant,
     } | ({"test": mode_of(cfg)} if mode_of(cfg) != OBSERVATIONAL else {})  # observational keys as before
+
+
+def intervened_key(cfg: DictConfig, inputs: Fingerprint = None) -> str:
+    """The ``@intervened`` re-run's key: the cell's content, tested interventionally."""
+    return content_hash(_cell_content(cfg, INTERVENED_KEY, inputs) | {"test": INTERVENTIONAL})
 
 
 def cell_name(cfg: DictConfig, variant: str = "") -> str:
@@ -325,7 +297,10 @@ def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
 
 
 def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: Transform,
-                   mode: str = OBSERVATIONAL) -> LabelSpec:
+                   mode: str = OBSERVATIONAL, under: str = "labelled") -> LabelSpec:
+    """``under``: the folder of ``paths.data`` it goes in. A re-run's files go in ``reruns``, not
+    in ``labelled``, which is the DVC transform stage's output: the sweep (its discriminate
+    stage) makes them, only for the cells that read confounded."""
     fractions = {k: float(v) for k, v in cfg.data.splits.items()}
     intervention, base = None, source.key
     if mode != OBSERVATIONAL and isinstance(source, MinariSpec):
@@ -338,7 +313,7 @@ def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: T
         intervention = InterventionSpec(mode=mode, system=source.system, stride=source.stride, batch=source.batch)
     key = labelled_key(base, schema, transform, int(cfg.seed), fractions, mode)
     safe = transform.spec.replace("+", "_then_")
-    where = Path(cfg.paths.data) / "labelled" / cfg.env.name / cfg.policy.name / safe
+    where = Path(cfg.paths.data) / under / cfg.env.name / cfg.policy.name / safe
     if mode != OBSERVATIONAL:
         where = where / mode
     return LabelSpec(transform=transform, schema=schema, seed=int(cfg.seed), splits=fractions, key=key,
@@ -373,6 +348,7 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
     schema, transform = validate(cfg)
     inputs = input_fingerprint(cfg)  # hashed once: every key below covers the same files
     source = resolve_source(cfg, inputs)
+    intervened = intervenes(cfg)
     return CellSpec(
         env_name=str(cfg.env.name),
         policy_name=str(cfg.policy.name),
@@ -387,6 +363,9 @@ def resolve_cell(cfg: DictConfig) -> CellSpec:
         init_support=tuple(plain(cfg.env.get("init_support")) or ()),
         key=cell_key(cfg, inputs=inputs),
         matched_key=cell_key(cfg, MATCHED_KEY, inputs),
+        # The same cell with class 1 re-simulated from the transformed starts (its @intervened re-run).
+        intervened=resolve_labels(cfg, source, schema, transform, INTERVENTIONAL, "reruns") if intervened else None,
+        intervened_key=intervened_key(cfg, inputs) if intervened else "",
         pool_key=pool_key(cfg, inputs),
         # Every setting that decides the cell, one param per leaf, so the UI can filter on it.
         params={k: v for group in ("env", "policy", "data", "control", "verdict", "discriminator", "trees",
