@@ -214,3 +214,42 @@ def test_gym_env_runs_the_batched_physics():
     obs2, *_ = env.step(act)
     ref = sim.observe(sim.step(state, act[None].astype(np.float64)))[0].astype(np.float32)
     np.testing.assert_array_equal(obs2, ref)
+
+
+def mirror(deg):
+    """The reflection across the line at ``deg`` degrees from the x axis."""
+    c, s = np.cos(np.deg2rad(2 * deg)), np.sin(np.deg2rad(2 * deg))
+    return np.array([[c, s], [s, -c]])
+
+
+def turned_runs(sim, g, seed=0, n=64, steps=64):
+    """(recorded trajectory acted on by g, trajectory from g s0 under g a) in the recorded frame."""
+    rng = np.random.default_rng(seed)
+    obs0 = sim.observe(sim.reset(n, rng))
+    forces = rng.normal(scale=3.0, size=(steps, n, 2))
+    traj = simulate(sim, sim.reset_to(obs0, rng), forces)
+    gtraj = simulate(sim, sim.reset_to(g_obs(g, obs0, 1), rng), g_act(g, forces, 1))
+    return g_obs(g, traj, 1), gtraj
+
+
+@pytest.mark.parametrize("k", range(4))
+def test_turned_frame_mirrors_are_exact(k):
+    """Recorded in a frame turned by 30 degrees, the box's mirror lines lie at 30 + 45k."""
+    sim = BilliardSim(frame_deg=30.0)
+    expected, gtraj = turned_runs(sim, mirror(30.0 + 45.0 * k), seed=k)
+    np.testing.assert_allclose(gtraj, expected, atol=1e-9, rtol=0)
+    assert np.abs(expected[..., :2]).max() > 0.9  # the walls are in play
+
+
+@pytest.mark.parametrize("deg", [0.0, 45.0, 31.0])
+def test_turned_frame_breaks_the_axes_mirrors(deg):
+    """reflect_y (the line at 0), the diagonal and a line 1 degree off are not symmetries there."""
+    sim = BilliardSim(frame_deg=30.0)
+    expected, gtraj = turned_runs(sim, mirror(deg), seed=7, n=128)
+    assert np.abs(gtraj - expected).max() > 0.05
+
+
+def test_turned_frame_zero_is_the_box_frame():
+    a, b = BilliardSim(), BilliardSim(frame_deg=0.0)
+    state, forces = setup(a, seed=3)
+    np.testing.assert_array_equal(simulate(a, state, forces), simulate(b, state, forces))

@@ -9,6 +9,12 @@ Starting state: positions uniform in a disc of radius ``init_radius``, isotropic
     velocities.
 Episode end: after ``horizon`` steps.
 
+``frame_deg`` records everything in a camera frame turned by that angle from the box's
+(counter-clockwise): observations are turned into it, and the actions a policy gives in it are
+turned back before they act. The physics is the same; only the frame the data are written in
+moves, so the mirror lines of the box lie at ``frame_deg + k * 45`` degrees in the data
+(docs/search.md: the search has to find them without being told).
+
 See docs/billiard.md for the scene, its symmetries and the sweep's findings.
 """
 
@@ -39,6 +45,7 @@ class BilliardSim(BatchedSim):
         gravity: float = 0.0,
         mass: float = 1.0,
         max_force: float = 5.0,
+        frame_deg: float = 0.0,
     ) -> None:
         if init_radius > half_width:
             raise ValueError("init_radius must fit inside the box")
@@ -50,6 +57,9 @@ class BilliardSim(BatchedSim):
         self.action_columns = tuple(c for i in range(n_balls) for c in (f"fx{i}", f"fy{i}"))
         self.action_high = np.full(2 * n_balls, max_force, dtype=np.float32)
         self.action_low = -self.action_high
+        c, s = np.cos(np.deg2rad(frame_deg)), np.sin(np.deg2rad(frame_deg))
+        #: box frame -> recorded frame (v_rec = v_box @ turn.T); the identity when frame_deg = 0
+        self.turn = np.array([[c, -s], [s, c]])
 
     def reset(self, n: int, rng: np.random.Generator) -> BilliardState:
         # Uniform in a disc (sqrt for area-uniform radius) and isotropic Gaussian velocity:
@@ -67,11 +77,14 @@ class BilliardSim(BatchedSim):
         rule, as a step would fold it, so the state observes differently from that row.
         """
         obs = np.asarray(obs, dtype=float).reshape(-1, self.n_balls, 4)
-        pos, vel = reflect_into_box(obs[..., :2], obs[..., 2:], self.L)
+        # Recorded frame -> box frame: v_box = v_rec @ turn.
+        pos, vel = reflect_into_box(obs[..., :2] @ self.turn, obs[..., 2:] @ self.turn, self.L)
         return BilliardState(pos=pos, vel=vel)
 
     def step(self, state: BilliardState, action: np.ndarray) -> BilliardState:
-        force = np.clip(action, self.action_low, self.action_high).reshape(-1, self.n_balls, 2)
+        # The action is a force in the recorded frame: turned into the box's before it is clipped.
+        force = np.asarray(action, dtype=float).reshape(-1, self.n_balls, 2) @ self.turn
+        force = np.clip(force, -self.action_high[:2], self.action_high[:2])
         acc = force / self.mass
         if self.gravity:
             acc = acc + np.array([0.0, -self.gravity])
@@ -81,7 +94,8 @@ class BilliardSim(BatchedSim):
         return BilliardState(pos=pos, vel=vel)
 
     def observe(self, state: BilliardState) -> np.ndarray:
-        return np.concatenate([state.pos, state.vel], axis=-1).reshape(state.pos.shape[0], -1)
+        pos, vel = state.pos @ self.turn.T, state.vel @ self.turn.T
+        return np.concatenate([pos, vel], axis=-1).reshape(state.pos.shape[0], -1)
 
 
 def reflect_into_box(pos: np.ndarray, vel: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
