@@ -1,0 +1,13 @@
+# @package _global_
+# The billiard recorded in a camera frame turned by 30 degrees (env billiard_turned): none of the
+# named mirrors is a symmetry, and the search must find the four at 30 + k*45 and the quarter turn.
+#   python -m symsweep.search +experiment=search_billiard_turned
+defaults:
+  - override /env: billiard_turned
+  - override /hydra/launcher: local
+
+experiment_name: search_billiard_turned
+data:
+  n_traj: 4000    # the certificate's trajectories (1,600 test per cell)
+search:
+  n_traj: 6000    # the search's own, from an independent stream

@@ -1,0 +1,23 @@
+# The search's primary config: the sweep's (conf/config.yaml) plus the search's own settings.
+#   python -m symsweep.search +experiment=search_billiard_turned
+# docs/search.md: the method, its claim and the measured tables.
+defaults:
+  - config
+  - _self_
+
+experiment_name: search
+
+search:
+  # The search's own rollout: this many trajectories, at a seed derived from `seed` (an
+  # independent stream), so that the certificate (data.n_traj at `seed`) tests trajectories the
+  # search never saw.
+  n_traj: 4000
+  families: [mirror, rot]     # mirror lines (planes through the rotation axis in 3d), rotations about it
+  grid_deg: {mirror: 1.0, rot: 2.0}   # the profile's step on each circle (degrees)
+  random_starts: 4            # starts drawn uniformly on each circle, beside the named transforms'
+  alpha: 0.01                 # a minimum is proposed unless the objective's permutation test rejects it at this level
+  n_perm: 200                 # permutations of that test (and of the identity's null)
+  resolution: 0.5             # proposals are rounded to this (degrees): the group algebra's grid (1/720 turn)
+  whole_fraction: 0.9         # a family whose profile lies below the null quantile on this much of its circle is one set
+  tilts: []                   # degrees: also certify each proposal turned by these (the certificate's resolution)
+  certify: true               # false: the search alone (its tables and plot), no cells

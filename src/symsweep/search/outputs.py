@@ -1,0 +1,75 @@
+"""What the search writes: ``search.md`` and ``search.csv`` (its minima and proposals), the
+profile of the objective over each family (``search_profile.csv``), and ``search.png``, the
+objective drawn around each circle, so that a reader sees where the minima lie and how they
+stand against the null's quantile. The certificate's own tables follow from the report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+
+from symsweep.data.store import atomic_path
+from symsweep.search.optimise import FamilyResult
+from symsweep.tracking import tables
+from symsweep.tracking.plots import plt
+
+HEADER = ("family", "minimum_deg", "mmd2", "perm_p", "kept", "starts")
+
+
+def minima_rows(results: list[FamilyResult]) -> list[tuple]:
+    return [(r.family.name, f"{m.deg:.2f}", f"{m.value:.3g}", f"{m.p_value:.3g}",
+             "yes" if m.p_value >= r.alpha else "no", "+".join(m.starts))
+            for r in results for m in sorted(r.minima, key=lambda m: m.deg)]
+
+
+def write_search(results: list[FamilyResult], identity: tuple[float, float], transforms: list[str],
+                 out: Path, console: Console | None = None) -> list[Path]:
+    """Write the search's tables and plot under ``out``; print the minima table."""
+    rows = minima_rows(results)
+    stat, threshold = identity
+    md = ["# Search", "",
+          f"Identity MMD² {stat:.3g}; the permutation null's quantile (the acceptance line) {threshold:.3g}.", "",
+          tables.markdown(HEADER, rows), ""]
+    for r in results:
+        found = "the whole circle" if r.whole else (r.lattice or "nothing")
+        md.append(f"- {r.family.name}: {found}; proposed: {', '.join(r.proposals) or 'none'}")
+    md += ["", f"Certified as cells (Holm over all of them): {', '.join(transforms)}", ""]
+    profile = [(r.family.name, f"{d:g}", f"{v:.6g}") for r in results for d, v in zip(r.grid, r.values, strict=True)]
+    tables.write_files(out, {"search.md": "\n".join(md), "search.csv": tables.csv_text(HEADER, rows),
+                             "search_profile.csv": tables.csv_text(("family", "deg", "mmd2"), profile)})
+    with atomic_path(out / "search.png") as tmp:
+        objective_plot(results, threshold, tmp)
+    console = console or Console()
+    console.print(tables.rich("search: refined minima of the objective", HEADER, rows, right=HEADER[1:4]))
+    for line in md[-(len(results) + 2):]:
+        if line:
+            console.print(line)
+    return [out / n for n in ("search.md", "search.csv", "search_profile.csv", "search.png")]
+
+
+def objective_plot(results: list[FamilyResult], threshold: float, path: Path) -> Path:
+    """One polar panel per family: the objective at each angle of the circle (a mirror line at
+    phi drawn at phi and phi + 180, the same line), the null's quantile as a dashed circle,
+    proposals as dots."""
+    fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.4),
+                             subplot_kw={"projection": "polar"}, squeeze=False)
+    for ax, r in zip(axes[0], results, strict=True):
+        reps = int(round(360.0 / r.family.period))
+        deg = np.concatenate([r.grid + k * r.family.period for k in range(reps)] + [r.grid[:1] + 360.0])
+        val = np.concatenate([r.values] * reps + [r.values[:1]])
+        ax.plot(np.deg2rad(deg), val, lw=1.2, color="C0", label="MMD² (search data)")
+        ring = np.linspace(0, 2 * np.pi, 361)
+        ax.plot(ring, np.full_like(ring, threshold), "--", color="grey", lw=0.8, label="null quantile")
+        for m in r.kept:
+            for k in range(reps):
+                ax.plot(np.deg2rad(m.deg + k * r.family.period), m.value, "o", color="C3", ms=4)
+        ax.set_title(f"{r.family.name}: " + ("whole circle" if r.whole else (r.lattice or "no minimum kept")),
+                     fontsize=9)
+        ax.tick_params(labelsize=7)
+    axes[0][0].legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
+    fig.tight_layout()
+    fig.savefig(path, dpi=90, format="png")
+    plt.close(fig)
+    return path

@@ -1,0 +1,119 @@
+"""The search, end to end: its own rollout, the objective, every family, then the certificate.
+
+:func:`search` is what ``python -m symsweep.search`` runs, on the config its edge composed;
+tests call it directly. The search's trajectories are a rollout of their own: the experiment's
+system at ``search.n_traj`` trajectories and a seed derived from ``seed`` under the name
+"search", an independent random stream, so no trajectory the certificate tests was seen by
+the search (docs/search.md).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from symsweep.data.store import read_trajectories
+from symsweep.search.certify import certify
+from symsweep.search.families import families, whole_spec
+from symsweep.search.objective import SummaryMMD
+from symsweep.search.optimise import FamilyResult, search_family
+from symsweep.search.outputs import write_search
+from symsweep.stages.rollout import ensure_trajectories
+from symsweep.sweep.systems import make_schema, resolve_source
+from symsweep.tracking.results import Row
+from symsweep.util.containers import plain
+from symsweep.util.errors import ConfigError
+from symsweep.util.progress import progress_bar
+from symsweep.util.seeding import derive_seed, rng_for
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class SearchOutcome:
+    """The search's findings, the cells it certified, and the report's rows for them."""
+
+    results: list[FamilyResult]
+    identity_null: tuple[float, float]  # the identity's MMD² and the null quantile
+    transforms: list[str]  # every cell certified, the identity control first
+    files: list[Path]
+    parent_id: str | None = None
+    rows: list[Row] | None = None
+
+
+def search_seed(seed: int) -> int:
+    """The seed of the search's rollout: the stream "search" under ``seed`` (31 bits, for file names)."""
+    return derive_seed(seed, "search") % (2**31)
+
+
+def search_data(cfg: DictConfig):
+    """The search's own trajectories (rolled out if missing) and the schema they are fed with."""
+    if cfg.env.get("path"):
+        raise ConfigError(f"env {cfg.env.name}: the search needs trajectories the certificate never sees, and a "
+                          "Parquet dataset has only one set; split it into two files and search on one of them "
+                          "(env.path), certifying on the other (docs/search.md)")
+    s = cfg.search
+    sub = OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}})
+    schema = make_schema(cfg.env, cfg.policy)
+    path = ensure_trajectories(resolve_source(sub))
+    return read_trajectories(path, columns=schema.columns), schema
+
+
+def run_search(cfg: DictConfig) -> SearchOutcome:
+    """Search every family in ``search.families`` and list the cells to certify."""
+    s = cfg.search
+    trajs, schema = search_data(cfg)
+    fams = families(schema, list(s.families))
+    objective = SummaryMMD(trajs, schema, derive_seed(int(cfg.seed), "search", "objective"))
+    stat, perms = objective.null("identity", int(s.n_perm))
+    threshold = float(np.quantile(perms, 1.0 - float(s.alpha)))
+    log.info("search: %d trajectories; identity MMD² %.3g, null %.0f%% quantile %.3g", objective.n_traj, stat,
+             100 * (1 - float(s.alpha)), threshold)
+    grid = {k: float(v) for k, v in plain(s.grid_deg).items()}
+    results = []
+    rng = rng_for(int(cfg.seed), "search", "starts")
+    with progress_bar() as bar:
+        for fam in fams:
+            step = grid.get(fam.name, 2.0)
+            task = bar.add_task(f"search {fam.name}", total=int(fam.period / step) + 40)
+            result = search_family(objective, lambda spec: objective.p_value(spec, int(s.n_perm)), fam, step,
+                                   int(s.random_starts), rng, threshold, float(s.alpha), float(s.resolution),
+                                   float(s.whole_fraction), on_eval=lambda t=task: bar.advance(t))
+            results.append(result)
+            log.info("search %s: minima %s; %s", fam.name,
+                     ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
+                     "the whole circle" if result.whole else (result.lattice or "nothing kept"))
+    transforms = ["identity"]
+    for r in results:
+        if r.whole:
+            transforms.append(whole_spec(r.family))
+        transforms += [t for t in r.proposals if t not in transforms]
+    for r in results:  # each family is also tested whole: SO(2) against the C4 the search found
+        if r.family.name == "rot" and whole_spec(r.family) not in transforms:
+            transforms.append(whole_spec(r.family))
+    transforms += [t for t in tilted(results, [float(d) for d in s.tilts]) if t not in transforms]
+    files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name)
+    return SearchOutcome(results, (stat, threshold), transforms, files)
+
+
+def tilted(results: list[FamilyResult], tilts: list[float]) -> list[str]:
+    """The resolution cells: each proposed element turned by each ``tilt`` (degrees)."""
+    out = []
+    for r in results:
+        for spec in r.proposals:
+            deg = float(spec[len(r.family.name):].split("_")[0])
+            out += [r.family.spec(deg + t) for t in tilts]
+    return out
+
+
+def search(cfg: DictConfig) -> SearchOutcome:
+    """The search, then (``search.certify``) its certificate on fresh trajectories."""
+    outcome = run_search(cfg)
+    if bool(cfg.search.certify):
+        params = {f"search.{k}": v for k, v in plain(cfg.search).items()}
+        outcome.parent_id, outcome.rows = certify(cfg, outcome.transforms, params, outcome.files)
+    return outcome
