@@ -1,0 +1,172 @@
+"""The search (symsweep.search): its families, its objective, its minimiser and its read-off.
+
+The objective is checked on trajectories whose symmetries are known by construction: points
+drawn from a Gaussian stretched along the line at 30 degrees, whose symmetries are the mirrors
+across that line and across its normal (120 degrees) and the half turn, and nothing else.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from symsweep.data.trajectories import Trajectories
+from symsweep.schema.fields import Field, Frame, Schema
+from symsweep.search.families import Family, families, whole_spec
+from symsweep.search.objective import SummaryMMD, directions, support
+from symsweep.search.optimise import descend, profile_minima, read_lattice, search_family
+from symsweep.transforms import parse_transform
+from symsweep.util.errors import ConfigError, DataError
+from tests.helpers.cli import run_cli
+
+PLANE = Schema(Frame(dim=2, axes=("x", "y")), (Field("pos", "point", ("x", "y")),))
+SPACE = Schema(Frame(dim=3, axes=("x", "y", "z")), (Field("pos", "point", ("x", "y", "z")),))
+
+
+def mirror(deg: float) -> np.ndarray:
+    c, s = np.cos(np.deg2rad(2 * deg)), np.sin(np.deg2rad(2 * deg))
+    return np.array([[c, s], [s, -c]])
+
+
+def stretched(n_traj: int = 1600, steps: int = 8, seed: int = 0, deg: float = 30.0) -> Trajectories:
+    """i.i.d. points of a Gaussian with standard deviations 1 and 0.4 along the line at ``deg``."""
+    rng = np.random.default_rng(seed)
+    z = rng.normal(size=(n_traj * steps, 2)) * np.array([1.0, 0.4])
+    c, s = np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))
+    xy = z @ np.array([[c, s], [-s, c]])
+    ids = np.repeat(np.arange(n_traj), steps)
+    t = np.tile(np.arange(steps), n_traj).astype(np.float32)
+    return Trajectories(ids, t, {"x": xy[:, 0].astype(np.float32), "y": xy[:, 1].astype(np.float32)})
+
+
+@pytest.fixture(scope="module")
+def objective() -> SummaryMMD:
+    return SummaryMMD(stretched(), PLANE, seed=1)
+
+
+# ---------------------------------------------------------------------- families
+
+
+def test_family_points_are_the_named_transforms():
+    mirrors, rots = families(PLANE, ["mirror", "rot"])
+    assert mirrors.spec(31.8) == "mirror31.8" and mirrors.spec(210.0) == "mirror30" and rots.spec(90) == "rot90"
+    R, _ = parse_transform(mirrors.spec(31.8), PLANE).sample(1, np.random.default_rng(0))
+    np.testing.assert_allclose(R[0], mirror(31.8), atol=1e-12)
+    assert mirrors.distance(179.0, 1.0) == pytest.approx(2.0) and rots.distance(350.0, 10.0) == pytest.approx(20.0)
+    assert whole_spec(rots) == "rotate" and whole_spec(mirrors) == "rotate+reflect_x"
+
+
+def test_3d_families_turn_about_the_rotation_axis():
+    mirrors, rots = families(SPACE, ["mirror", "rot"])
+    assert rots.spec(90) == "rot90_z" and mirrors.spec(45) == "mirror45_z" and whole_spec(rots) == "rotate_z"
+    R, _ = parse_transform(mirrors.spec(45), SPACE).sample(1, np.random.default_rng(0))
+    np.testing.assert_allclose(R[0] @ [0, 0, 1], [0, 0, 1], atol=1e-12)  # the plane contains z
+
+
+def test_families_refuse_what_the_frame_cannot_have():
+    with pytest.raises(ConfigError, match="unknown family 'shear'"):
+        families(PLANE, ["shear"])
+    line = Schema(Frame(dim=1, axes=("x",)), (Field("p", "point", ("x",)),))
+    with pytest.raises(ConfigError, match="1d frame"):
+        families(line, ["mirror"])
+
+
+# ---------------------------------------------------------------------- objective
+
+
+def test_support_is_the_largest_projection():
+    trajs = Trajectories(np.array([0, 0, 1]), np.array([0, 1, 0], dtype=np.float32),
+                         {"x": np.array([1.0, -2.0, 0.0], np.float32), "y": np.array([0.0, 0.0, 3.0], np.float32)})
+    u = directions(2)
+    expected = np.stack([np.maximum(u @ [1.0, 0.0], u @ [-2.0, 0.0]), u @ [0.0, 3.0]])
+    np.testing.assert_allclose(support(trajs, PLANE), expected, rtol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(directions(3), axis=1), 1.0)
+
+
+def test_objective_reads_the_known_symmetries(objective):
+    """The mirrors across the long and short axes and the half turn read as the null does; the
+    frame's own mirrors and the quarter turn do not."""
+    for spec in ("mirror30", "mirror120", "rot180"):
+        assert objective.p_value(spec, 100) > 0.01, spec
+    for spec in ("mirror0", "mirror90", "rot90", "rotate"):
+        assert objective.p_value(spec, 100) < 0.01, spec
+    assert objective("mirror30") < objective("mirror35") < objective("mirror45")
+
+
+def test_objective_is_a_fixed_function(objective):
+    """Common random numbers: the same candidate always scores the same (random angles too)."""
+    assert objective("rotate") == objective("rotate") and objective("mirror31") == objective("mirror31")
+
+
+def test_objective_needs_trajectories():
+    with pytest.raises(DataError, match="search.n_traj"):
+        SummaryMMD(stretched(n_traj=10), PLANE, seed=0)
+
+
+# ---------------------------------------------------------------------- minimiser and read-off
+
+
+def test_descend_and_profile_minima():
+    values = np.array([3.0, 1.0, 2.0, 5.0, 4.0, 0.5, 6.0])
+    assert descend(values, 3) == 1 and descend(values, 4) == 5 and descend(values, 6) == 5
+    assert profile_minima(values) == [1, 5]
+
+
+def test_read_lattice_fits_dihedral_lines_and_cyclic_turns():
+    mirrors, rots = Family("mirror", 180.0, "", ()), Family("rot", 360.0, "", ())
+    text, specs = read_lattice(mirrors, [30.3, 74.6, 120.2, 165.4], 0.5, 2.0)
+    assert text == "4 lines at 30 + k*45" and specs == ["mirror30", "mirror75", "mirror120", "mirror165"]
+    text, specs = read_lattice(rots, [359.9, 89.2, 180.7, 270.3], 0.5, 2.0)
+    assert text.startswith("C4") and specs == ["rot90", "rot180", "rot270"]
+    # Two lines 40 degrees apart are no dihedral pattern: each is proposed alone.
+    text, specs = read_lattice(mirrors, [10.2, 50.1], 0.5, 2.0)
+    assert text == "no lattice" and specs == ["mirror10", "mirror50"]
+    assert read_lattice(rots, [0.3], 0.5, 2.0) == ("", [])
+
+
+def test_search_family_finds_the_stretched_axes(objective):
+    mirrors = families(PLANE, ["mirror"])[0]
+    threshold = float(np.quantile(objective.null("identity", 100)[1], 0.99))
+    result = search_family(objective, lambda s: objective.p_value(s, 100), mirrors, 5.0, 2,
+                           np.random.default_rng(0), threshold, 0.01, 0.5)
+    kept = sorted(m.deg for m in result.kept)
+    assert len(kept) == 2 and abs(kept[0] - 30.0) < 2.0 and abs(kept[1] - 120.0) < 2.0
+    assert result.lattice.startswith("2 lines at") and not result.whole
+    assert result.proposals == [mirrors.spec(float(result.lattice.split()[3])),
+                                mirrors.spec(float(result.lattice.split()[3]) + 90.0)]
+
+
+# ---------------------------------------------------------------------- end to end
+
+
+@pytest.mark.slow
+def test_search_cli_finds_the_turned_billiards_lines(workdir):
+    """``python -m symsweep.search`` on the billiard recorded 30 degrees off, at a tiny size:
+    the four mirror lines at 30 + 45k (within 1 degree) and the quarter turn are proposed, and
+    every proposal, the identity control and SO(2) run as cells of one MLflow parent, with the
+    sweep's report and groups.md written for them."""
+    from mlflow.tracking import MlflowClient  # lazy: the fast tests above need no MLflow
+
+    r = run_cli(["-m", "symsweep.search", "+experiment=search_billiard_turned", "search.n_traj=600",
+                 "data.n_traj=300", "search.grid_deg={mirror:5,rot:10}", "search.n_perm=50",
+                 "discriminator.max_steps=9", "data.rollout_workers=1",
+                 "sensitivity.enabled=false", "control.initial_state=false", "trees.max_iter=20"], workdir)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = workdir / "outputs" / "search_billiard_turned"
+    lines = (out / "search.md").read_text()
+    found = [line for line in lines.splitlines() if line.startswith("- mirror:")][0]
+    offset = float(found.split("lines at ")[1].split(" ")[0])
+    assert abs(offset - 30.0) <= 1.0, found
+    assert "- rot: C4: rotations by k*90; proposed: rot90, rot180, rot270" in lines
+    table = (out / "table.csv").read_text()
+    for spec in ("identity", "rotate", "rot90", "rot180", "rot270"):
+        assert f",{spec}," in table
+    assert (out / "groups.md").exists() and (out / "search.png").stat().st_size > 0
+    client = MlflowClient(tracking_uri=f"sqlite:///{workdir / 'mlflow.db'}")
+    parents = [p for e in client.search_experiments() for p in client.search_runs(
+        [e.experiment_id], filter_string="tags.`symsweep.role` = 'sweep'")]
+    assert len(parents) == 1
+    children = client.search_runs([parents[0].info.experiment_id],
+                                  filter_string=f"tags.`mlflow.parentRunId` = '{parents[0].info.run_id}'")
+    assert len(children) == 9  # identity, 4 mirrors, 3 rotations, rotate
+    assert "search.png" in [a.path for a in client.list_artifacts(parents[0].info.run_id)]
