@@ -170,3 +170,39 @@ def test_search_cli_finds_the_turned_billiards_lines(workdir):
                                   filter_string=f"tags.`mlflow.parentRunId` = '{parents[0].info.run_id}'")
     assert len(children) == 9  # identity, 4 mirrors, 3 rotations, rotate
     assert "search.png" in [a.path for a in client.list_artifacts(parents[0].info.run_id)]
+
+
+# ---------------------------------------------------------------------- the edge
+
+
+def _search_config(*overrides: str):
+    from hydra import compose, initialize_config_dir
+
+    from symsweep.sweep.grid import config_dir
+
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        return compose("search", overrides=list(overrides))
+
+
+def test_a_certified_cell_is_the_sweeps_cell():
+    """A proposal's cell has the key a sweep of the same transform computes, so a cell a sweep
+    already ran is reused, and the search's own settings never change a cell's key."""
+    from symsweep.search.certify import cell_config
+    from symsweep.sweep.systems import cell_key
+    from tests.helpers.config import compose_config
+
+    cfg = _search_config("+experiment=search_billiard_turned", "search.n_traj=123")
+    swept = compose_config("+experiment=search_billiard_turned", "transform=custom", "transform.spec=mirror30")
+    assert cfg.env.sim.frame_deg == 30.0 and cfg.search.n_traj == 123
+    assert cell_key(cell_config(cfg, "mirror30")) == cell_key(swept)
+    assert cell_key(cell_config(cfg, "mirror30")) != cell_key(cell_config(cfg, "mirror31"))
+
+
+def test_search_refuses_a_single_recorded_dataset(tmp_path):
+    from symsweep.search.run import search_data, search_seed
+
+    cfg = _search_config("env=parquet", "policy=recorded", f"env.path={tmp_path}/x.parquet",
+                         "env.schema={frame: {dim: 2d, axes: [x, y]}, fields: {p: {kind: point, columns: [x, y]}}}")
+    with pytest.raises(ConfigError, match="split it into two files"):
+        search_data(cfg)
+    assert search_seed(0) != 0 and search_seed(0) == search_seed(0) < 2**31

@@ -1,0 +1,13 @@
+# @package _global_
+# The billiard with gravity along -y: its group is the one mirror that keeps gravity, the line
+# at 90 degrees (reflect_x). The search must find that line and no other, and no rotation.
+#   python -m symsweep.search +experiment=search_billiard_gravity
+defaults:
+  - override /env: billiard_gravity
+  - override /hydra/launcher: local
+
+experiment_name: search_billiard_gravity
+data:
+  n_traj: 4000    # the certificate's trajectories (1,600 test per cell)
+search:
+  n_traj: 6000    # the search's own, from an independent stream
