@@ -206,3 +206,13 @@ def test_search_refuses_a_single_recorded_dataset(tmp_path):
     with pytest.raises(ConfigError, match="split it into two files"):
         search_data(cfg)
     assert search_seed(0) != 0 and search_seed(0) == search_seed(0) < 2**31
+
+
+def test_tilted_cells_turn_each_proposal():
+    from symsweep.search.optimise import FamilyResult
+    from symsweep.search.run import tilted
+
+    mirrors, rots = families(SPACE, ["mirror", "rot"])
+    found = [FamilyResult(mirrors, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["mirror179.5_z"]),
+             FamilyResult(rots, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["rot90_z"])]
+    assert tilted(found, [1.0, 5.0]) == ["mirror0.5_z", "mirror4.5_z", "rot91_z", "rot95_z"]
