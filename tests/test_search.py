@@ -28,10 +28,10 @@ def mirror(deg: float) -> np.ndarray:
     return np.array([[c, s], [s, -c]])
 
 
-def stretched(n_traj: int = 1600, steps: int = 8, seed: int = 0, deg: float = 30.0) -> Trajectories:
-    """i.i.d. points of a Gaussian with standard deviations 1 and 0.4 along the line at ``deg``."""
+def stretched(n_traj: int = 1600, steps: int = 8, seed: int = 0, deg: float = 30.0, ratio: float = 0.4) -> Trajectories:
+    """i.i.d. points of a Gaussian with standard deviations 1 and ``ratio`` along the line at ``deg``."""
     rng = np.random.default_rng(seed)
-    z = rng.normal(size=(n_traj * steps, 2)) * np.array([1.0, 0.4])
+    z = rng.normal(size=(n_traj * steps, 2)) * np.array([1.0, ratio])
     c, s = np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))
     xy = z @ np.array([[c, s], [-s, c]])
     ids = np.repeat(np.arange(n_traj), steps)
@@ -206,6 +206,16 @@ def test_search_refuses_a_single_recorded_dataset(tmp_path):
     with pytest.raises(ConfigError, match="split it into two files"):
         search_data(cfg)
     assert search_seed(0) != 0 and search_seed(0) == search_seed(0) < 2**31
+
+
+def test_an_isotropic_cloud_is_the_whole_circle():
+    """Where every angle reads as the null does, the family is reported as one set."""
+    objective = SummaryMMD(stretched(n_traj=800, ratio=1.0), PLANE, seed=2)
+    threshold = float(np.quantile(objective.null("identity", 100)[1], 0.99))
+    for fam in families(PLANE, ["mirror", "rot"]):
+        result = search_family(objective, lambda s: objective.p_value(s, 100), fam, 20.0, 2,
+                               np.random.default_rng(0), threshold, 0.01, 0.5)
+        assert result.whole and result.proposals == [] and result.minima == [], fam.name
 
 
 def test_tilted_cells_turn_each_proposal():

@@ -94,6 +94,10 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
 
     grid = np.arange(0.0, family.period, grid_step)
     values = np.array([f(d) for d in grid])
+    if np.mean(values <= threshold) >= whole_fraction:
+        # One set, the whole circle: its minima are the null's noise, and refining them would
+        # only rank that noise.
+        return FamilyResult(family, grid, values, threshold, [], alpha, whole=True)
     starts: dict[int, list[str]] = {}
     points = [(d, "named") for d in family.named] + [(d, "random") for d in rng.uniform(0, family.period, random_starts)]
     points += [(grid[i], "profile") for i in profile_minima(values)]
@@ -109,9 +113,7 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
         deg = float(res.x) % family.period
         minima.append(Minimum(deg, float(res.fun), p_value(family.spec(deg)), tuple(origins)))
     result = FamilyResult(family, grid, values, threshold, minima, alpha)
-    result.whole = bool(np.mean(values <= threshold) >= whole_fraction)
-    if not result.whole:
-        result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step)
+    result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step)
     return result
 
 
