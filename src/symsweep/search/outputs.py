@@ -52,19 +52,21 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
 def objective_plot(results: list[FamilyResult], threshold: float, path: Path) -> Path:
     """One polar panel per family: the objective at each angle of the circle (a mirror line at
     phi drawn at phi and phi + 180, the same line), the null's quantile as a dashed circle,
-    proposals as dots."""
+    kept minima as dots. The radius is MMD, the square root of the objective, so that the
+    minima stand apart from the centre."""
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.4),
                              subplot_kw={"projection": "polar"}, squeeze=False)
     for ax, r in zip(axes[0], results, strict=True):
         reps = int(round(360.0 / r.family.period))
         deg = np.concatenate([r.grid + k * r.family.period for k in range(reps)] + [r.grid[:1] + 360.0])
         val = np.concatenate([r.values] * reps + [r.values[:1]])
-        ax.plot(np.deg2rad(deg), val, lw=1.2, color="C0", label="MMD² (search data)")
+        ax.plot(np.deg2rad(deg), np.sqrt(np.maximum(val, 0.0)), lw=1.2, color="C0", label="MMD (search data)")
         ring = np.linspace(0, 2 * np.pi, 361)
-        ax.plot(ring, np.full_like(ring, threshold), "--", color="grey", lw=0.8, label="null quantile")
+        ax.plot(ring, np.full_like(ring, np.sqrt(max(threshold, 0.0))), "--", color="grey", lw=0.8,
+                label="null quantile")
         for m in r.kept:
             for k in range(reps):
-                ax.plot(np.deg2rad(m.deg + k * r.family.period), m.value, "o", color="C3", ms=4)
+                ax.plot(np.deg2rad(m.deg + k * r.family.period), np.sqrt(max(m.value, 0.0)), "o", color="C3", ms=4)
         ax.set_title(f"{r.family.name}: " + ("whole circle" if r.whole else (r.lattice or "no minimum kept")),
                      fontsize=9)
         ax.tick_params(labelsize=7)
