@@ -226,3 +226,12 @@ def test_tilted_cells_turn_each_proposal():
     found = [FamilyResult(mirrors, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["mirror179.5_z"]),
              FamilyResult(rots, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["rot90_z"])]
     assert tilted(found, [1.0, 5.0]) == ["mirror0.5_z", "mirror4.5_z", "rot91_z", "rot95_z"]
+
+
+def test_a_named_transform_near_a_minimum_is_proposed_too():
+    from symsweep.search.optimise import named_neighbours
+
+    mirrors = families(PLANE, ["mirror"])[0]
+    assert named_neighbours(mirrors, [89.72], 1.0) == ["mirror90"]
+    assert named_neighbours(mirrors, [30.0, 75.0, 120.0, 165.0], 1.0) == []
+    assert named_neighbours(mirrors, [179.6], 1.0) == ["mirror0"]

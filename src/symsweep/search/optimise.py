@@ -19,7 +19,8 @@ For each family (a circle of transforms, :mod:`symsweep.search.families`):
    identity among them). Where they fit, the lattice is proposed, its offset rounded to
    ``resolution`` degrees (the group algebra's grid, :data:`symsweep.groups.algebra.MAX_ORDER`),
    so that the certified elements can close into a group; where they do not, each minimum is
-   proposed alone, rounded the same way.
+   proposed alone, rounded the same way. A named transform within one grid step of a kept
+   minimum is proposed beside it (:func:`named_neighbours`).
 """
 
 from __future__ import annotations
@@ -114,7 +115,20 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
         minima.append(Minimum(deg, float(res.fun), p_value(family.spec(deg)), tuple(origins)))
     result = FamilyResult(family, grid, values, threshold, minima, alpha)
     result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step)
+    result.proposals += [s for s in named_neighbours(family, [m.deg for m in result.kept], grid_step)
+                         if s not in result.proposals]
     return result
+
+
+def named_neighbours(family: Family, found: list[float], tolerance: float) -> list[str]:
+    """The named transforms (the starts' points) within ``tolerance`` of a kept minimum.
+
+    The minimiser's estimate scatters by a few tenths of a degree, and the certificate can be
+    sharper than that (the gravity billiard's mirror89.5 reads asymmetric, trees 65%, where its
+    minimum lay at 89.7: docs/search.md). Where a named element is as consistent with the
+    search as the estimate is, it is proposed too, the simpler hypothesis beside the fitted one,
+    and the certificate decides between them."""
+    return [family.spec(d) for d in family.named if any(family.distance(d, m) <= tolerance for m in found)]
 
 
 def snap(deg: float, resolution: float) -> float:
