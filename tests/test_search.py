@@ -170,6 +170,7 @@ def test_search_cli_finds_the_turned_billiards_lines(workdir):
                                   filter_string=f"tags.`mlflow.parentRunId` = '{parents[0].info.run_id}'")
     assert len(children) == 9  # identity, 4 mirrors, 3 rotations, rotate
     assert "search.png" in [a.path for a in client.list_artifacts(parents[0].info.run_id)]
+    assert len(list((workdir / "data" / "search" / "billiard_turned" / "random").glob("*.json"))) == 1
 
 
 # ---------------------------------------------------------------------- the edge
@@ -216,6 +217,18 @@ def test_an_isotropic_cloud_is_the_whole_circle():
         result = search_family(objective, lambda s: objective.p_value(s, 100), fam, 20.0, 2,
                                np.random.default_rng(0), threshold, 0.01, 0.5)
         assert result.whole and result.proposals == [] and result.minima == [], fam.name
+
+
+def test_a_family_result_survives_its_cache(objective):
+    from symsweep.search.optimise import FamilyResult
+
+    mirrors = families(PLANE, ["mirror"])[0]
+    result = search_family(objective, lambda s: 0.5, mirrors, 30.0, 1, np.random.default_rng(0), 1.0, 0.01, 0.5)
+    back = FamilyResult.from_dict(result.to_dict(), mirrors)
+    assert back.minima == result.minima and back.proposals == result.proposals and back.lattice == result.lattice
+    np.testing.assert_array_equal(back.values, result.values)
+    with pytest.raises(ValueError, match="not 'rot'"):
+        FamilyResult.from_dict(result.to_dict(), families(PLANE, ["rot"])[0])
 
 
 def test_tilted_cells_turn_each_proposal():

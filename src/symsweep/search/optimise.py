@@ -65,6 +65,21 @@ class FamilyResult:
     def kept(self) -> list[Minimum]:
         return [m for m in self.minima if m.p_value >= self.alpha]
 
+    def to_dict(self) -> dict:
+        """As JSON (the search's cache): the family by name, everything else as found."""
+        return {"family": self.family.name, "grid": self.grid.tolist(), "values": self.values.tolist(),
+                "threshold": self.threshold, "alpha": self.alpha, "whole": self.whole, "lattice": self.lattice,
+                "proposals": list(self.proposals),
+                "minima": [[m.deg, m.value, m.p_value, list(m.starts)] for m in self.minima]}
+
+    @classmethod
+    def from_dict(cls, d: dict, family: Family) -> FamilyResult:
+        if d["family"] != family.name:
+            raise ValueError(f"cached family {d['family']!r} is not {family.name!r}")
+        return cls(family, np.asarray(d["grid"], dtype=float), np.asarray(d["values"], dtype=float),
+                   float(d["threshold"]), [Minimum(float(a), float(b), float(c), tuple(e)) for a, b, c, e in d["minima"]],
+                   float(d["alpha"]), bool(d["whole"]), str(d["lattice"]), [str(p) for p in d["proposals"]])
+
 
 def descend(values: np.ndarray, start: int) -> int:
     """Steepest descent on a circular grid: the index of the grid minimum ``start`` flows to."""

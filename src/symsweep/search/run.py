@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from symsweep.data.cache import cached_json
 from symsweep.data.store import read_trajectories
 from symsweep.search.certify import certify
 from symsweep.search.families import families, whole_spec
@@ -28,7 +29,7 @@ from symsweep.tracking.results import Row
 from symsweep.util.containers import plain
 from symsweep.util.errors import ConfigError
 from symsweep.util.progress import progress_bar
-from symsweep.util.seeding import derive_seed, rng_for
+from symsweep.util.seeding import content_hash, derive_seed, rng_for
 
 log = logging.getLogger(__name__)
 
@@ -50,12 +51,18 @@ def search_seed(seed: int) -> int:
     return derive_seed(seed, "search") % (2**31)
 
 
-def search_data(cfg: DictConfig):
-    """The search's own trajectories (rolled out if missing) and the schema they are fed with."""
+def refuse_recorded(cfg: DictConfig) -> None:
+    """A recorded dataset has one set of trajectories, which the search and the certificate
+    cannot share; say so before any work."""
     if cfg.env.get("path"):
         raise ConfigError(f"env {cfg.env.name}: the search needs trajectories the certificate never sees, and a "
                           "Parquet dataset has only one set; split it into two files and search on one of them "
                           "(env.path), certifying on the other (docs/search.md)")
+
+
+def search_data(cfg: DictConfig):
+    """The search's own trajectories (rolled out if missing) and the schema they are fed with."""
+    refuse_recorded(cfg)
     s = cfg.search
     sub = OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}})
     schema = make_schema(cfg.env, cfg.policy)
@@ -63,11 +70,52 @@ def search_data(cfg: DictConfig):
     return read_trajectories(path, columns=schema.columns), schema
 
 
+#: Bump when what the search computes changes: cached searches of an older scheme are redone.
+SEARCH_SCHEME = 1
+#: Settings that decide which cells run after the search, not what the search finds.
+_AFTER = ("certify", "tilts")
+
+
 def run_search(cfg: DictConfig) -> SearchOutcome:
-    """Search every family in ``search.families`` and list the cells to certify."""
+    """Search every family in ``search.families`` (or read the same search back from its cache
+    under ``paths.data/search``: it is a deterministic function of its data and settings, so a
+    rerun with another certificate size pays only for the cells) and list the cells to certify."""
+    refuse_recorded(cfg)
+    s = cfg.search
+    schema = make_schema(cfg.env, cfg.policy)
+    fams = families(schema, list(s.families))
+    source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
+    key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
+                        "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
+    path = Path(cfg.paths.data) / "search" / str(cfg.env.name) / str(cfg.policy.name) / f"{key}.json"
+
+    def make() -> dict:
+        results, stat, threshold = find(cfg, fams)
+        return {"identity": [stat, threshold], "results": [r.to_dict() for r in results]}
+
+    def read(saved: dict) -> tuple[list[FamilyResult], float, float]:
+        results = [FamilyResult.from_dict(d, f) for d, f in zip(saved["results"], fams, strict=True)]
+        return results, float(saved["identity"][0]), float(saved["identity"][1])
+
+    results, stat, threshold = cached_json(path, make, read, "search")
+    transforms = ["identity"]
+    for r in results:
+        if r.whole:
+            transforms.append(whole_spec(r.family))
+        transforms += [t for t in r.proposals if t not in transforms]
+    for r in results:  # each family is also tested whole: SO(2) against the C4 the search found
+        if r.family.name == "rot" and whole_spec(r.family) not in transforms:
+            transforms.append(whole_spec(r.family))
+    transforms += [t for t in tilted(results, [float(d) for d in s.tilts]) if t not in transforms]
+    files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name)
+    return SearchOutcome(results, (stat, threshold), transforms, files)
+
+
+def find(cfg: DictConfig, fams: list) -> tuple[list[FamilyResult], float, float]:
+    """The search itself: the objective on the search's trajectories, minimised over ``fams``.
+    Returns each family's result, the identity's MMD² and the null quantile."""
     s = cfg.search
     trajs, schema = search_data(cfg)
-    fams = families(schema, list(s.families))
     objective = SummaryMMD(trajs, schema, derive_seed(int(cfg.seed), "search", "objective"))
     stat, perms = objective.null("identity", int(s.n_perm))
     threshold = float(np.quantile(perms, 1.0 - float(s.alpha)))
@@ -87,17 +135,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
             log.info("search %s: minima %s; %s", fam.name,
                      ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
                      "the whole circle" if result.whole else (result.lattice or "nothing kept"))
-    transforms = ["identity"]
-    for r in results:
-        if r.whole:
-            transforms.append(whole_spec(r.family))
-        transforms += [t for t in r.proposals if t not in transforms]
-    for r in results:  # each family is also tested whole: SO(2) against the C4 the search found
-        if r.family.name == "rot" and whole_spec(r.family) not in transforms:
-            transforms.append(whole_spec(r.family))
-    transforms += [t for t in tilted(results, [float(d) for d in s.tilts]) if t not in transforms]
-    files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name)
-    return SearchOutcome(results, (stat, threshold), transforms, files)
+    return results, stat, threshold
 
 
 def tilted(results: list[FamilyResult], tilts: list[float]) -> list[str]:
