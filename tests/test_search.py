@@ -248,3 +248,14 @@ def test_a_named_transform_near_a_minimum_is_proposed_too():
     assert named_neighbours(mirrors, [89.72], 1.0) == ["mirror90"]
     assert named_neighbours(mirrors, [30.0, 75.0, 120.0, 165.0], 1.0) == []
     assert named_neighbours(mirrors, [179.6], 1.0) == ["mirror0"]
+
+
+@pytest.mark.slow
+def test_search_cli_bad_family_is_one_line(fresh_workdir):
+    """A family the search does not have stops it before any rollout or MLflow store exists."""
+    r = run_cli(["-m", "symsweep.search", "+experiment=search_billiard_turned", "search.families=[mirror,shear]"],
+                fresh_workdir)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert "search.families: unknown family 'shear'; pick from mirror, rot" in r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    assert not (fresh_workdir / "mlflow.db").exists() and not (fresh_workdir / "data").exists()

@@ -29,7 +29,7 @@ def app(cfg: DictConfig) -> None:
     try:
         outcome = search(cfg)
     except SymsweepError as e:
-        log.error("search: %s", e)
+        log.error("%s", e)
         sys.exit(2)
     print(f"[symsweep.search] certified as cells: {', '.join(outcome.transforms)}"
           + (f" (MLflow parent run {outcome.parent_id})" if outcome.parent_id else ""), flush=True)
