@@ -8,6 +8,9 @@ defaults:
 
 experiment_name: search_billiard_gravity
 data:
-  n_traj: 4000    # the certificate's trajectories (1,600 test per cell)
+  # The certificate's trajectories: 4,000 test per cell, the quick sweep's size. At 4,000 (1,600 test)
+  # the exact symmetries mirror75 (turned) and mirror90 (gravity) were inconclusive after Holm
+  # (docs/search.md).
+  n_traj: 10000
 search:
   n_traj: 6000    # the search's own, from an independent stream
