@@ -239,6 +239,8 @@ def test_tilted_cells_turn_each_proposal():
     found = [FamilyResult(mirrors, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["mirror179.5_z"]),
              FamilyResult(rots, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["rot90_z"])]
     assert tilted(found, [1.0, 5.0]) == ["mirror0.5_z", "mirror4.5_z", "rot91_z", "rot95_z"]
+    both = [FamilyResult(mirrors, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["mirror89.5_z", "mirror90_z"])]
+    assert tilted(both, [0.5, 1.0]) == ["mirror90_z", "mirror90.5_z", "mirror91_z"]  # each once
 
 
 def test_a_named_transform_near_a_minimum_is_proposed_too():

@@ -106,7 +106,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     for r in results:  # each family is also tested whole: SO(2) against the C4 the search found
         if r.family.name == "rot" and whole_spec(r.family) not in transforms:
             transforms.append(whole_spec(r.family))
-    transforms += [t for t in tilted(results, [float(d) for d in s.tilts]) if t not in transforms]
+    transforms = list(dict.fromkeys(transforms + tilted(results, [float(d) for d in s.tilts])))
     files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name)
     return SearchOutcome(results, (stat, threshold), transforms, files)
 
@@ -139,13 +139,13 @@ def find(cfg: DictConfig, fams: list) -> tuple[list[FamilyResult], float, float]
 
 
 def tilted(results: list[FamilyResult], tilts: list[float]) -> list[str]:
-    """The resolution cells: each proposed element turned by each ``tilt`` (degrees)."""
+    """The resolution cells: each proposed element turned by each ``tilt`` (degrees), each once."""
     out = []
     for r in results:
         for spec in r.proposals:
             deg = float(spec[len(r.family.name):].split("_")[0])
             out += [r.family.spec(deg + t) for t in tilts]
-    return out
+    return list(dict.fromkeys(out))
 
 
 def search(cfg: DictConfig) -> SearchOutcome:
