@@ -29,7 +29,9 @@ from tests.helpers.docs import Command
 
 # Commands that compose a Hydra config from their arguments (symsweep.evaluate expands a
 # multirun's cells, symsweep.train composes one recipe), and those with an argparse parser.
-HYDRA = {"symsweep", "symsweep.train", "symsweep.evaluate"}
+# Each Hydra command and its primary config (symsweep.search composes conf/search.yaml).
+HYDRA = {"symsweep": "config", "symsweep.train": "config", "symsweep.evaluate": "config",
+         "symsweep.search": "search"}
 ARGPARSE = {"symsweep.report": "symsweep.report", "symsweep.compare": "symsweep.compare",
             "symsweep.export": "symsweep.export", "symsweep.schema": "symsweep.schema.help",
             "symsweep.data.record_minari": "symsweep.data.record_minari"}
@@ -94,10 +96,10 @@ def check_hydra(cmd: Command, cache: dict[tuple[str, ...], str | None]) -> str |
         job, options = _jobs(cmd.args)
     except Exception as e:  # the override grammar's own errors, and the ones above
         return _first_line(e)
-    key = tuple(job)
+    key = (cmd.module, *job)
     if key not in cache:
         try:
-            compose("config", overrides=job, return_hydra_config=True)
+            compose(HYDRA[cmd.module], overrides=job, return_hydra_config=True)
             cache[key] = None
         except Exception as e:  # Hydra's missing-config, override and interpolation errors
             cache[key] = f"{' '.join(job)}: {_first_line(e)}"
@@ -144,7 +146,7 @@ def check(cmd: Command, cache: dict) -> str | None:
         return check_hydra(cmd, cache)
     if cmd.module in ARGPARSE:
         return check_argparse(cmd)
-    return f"{cmd.module}: no such command (known: {', '.join(sorted(HYDRA | set(ARGPARSE)))})"
+    return f"{cmd.module}: no such command (known: {', '.join(sorted(set(HYDRA) | set(ARGPARSE)))})"
 
 
 def test_every_command_line_in_the_docs_composes_or_parses(hydra_conf):
