@@ -20,6 +20,11 @@ data:
   rollout_batch: 4096     # at most this many copies per simulator batch (batches are equal; each has its own stream)
   rollout_workers: 2      # processes that share a rollout's batches (1: all in this one); same data for any number
   stride: 1               # record every k-th step (the simulator still runs every step)
+  # Cross-fitting (docs/verdicts.md#cross-fitting): K > 1 deals the trajectories into K folds
+  # (each label balanced per fold), scores each fold by discriminators trained on the others
+  # (early stopping on val / (train + val) of them; the splits above then only set that share)
+  # and tests on all n_traj out-of-fold scores. 1: the single split (the paper's setting).
+  folds: 1
 
 # How held-out scores become a verdict (docs/verdicts.md). A cell is asymmetric if any of six
 # statistics (accuracy, AUC, tail count; of the GRU and of the trees) beats chance at alpha,

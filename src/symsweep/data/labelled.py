@@ -63,3 +63,32 @@ def split_and_label(n: int, fractions: dict[str, float], seed: int, transform_sp
     drawn afresh per transform (see :mod:`symsweep.stages.transform`)."""
     split = assign_splits(n, fractions, rng_for(seed, "split"))
     return split, assign_labels(split, rng_for(seed, "label", transform_spec))
+
+
+def assign_folds(label: np.ndarray, folds: int, rng: np.random.Generator) -> np.ndarray:
+    """Each trajectory's fold 0..folds-1, dealt per label so every fold holds each label's
+    count within one of an equal share (the cross-fitted test, ``data.folds``)."""
+    if folds < 2:
+        return np.zeros(len(label), dtype=np.int64)
+    fold = np.empty(len(label), dtype=np.int64)
+    start = 0
+    for y in np.unique(label):
+        idx = rng.permutation(np.flatnonzero(label == y))
+        # Continue the deal where the previous label stopped, so fold sizes differ by at most one.
+        fold[idx] = (start + np.arange(len(idx))) % folds
+        start = (start + len(idx)) % folds
+    return fold
+
+
+def fold_split(fold: np.ndarray, label: np.ndarray, held_out: int, val_fraction: float,
+               rng: np.random.Generator) -> np.ndarray:
+    """Split ids for scoring fold ``held_out``: it is the test split, and the other folds are
+    train and validation, with ``val_fraction`` of each label's trajectories among them
+    (at least one, if any) carved out for early stopping."""
+    split = np.full(len(label), TRAIN, dtype=np.int8)
+    split[fold == held_out] = TEST
+    for y in np.unique(label):
+        pool = rng.permutation(np.flatnonzero((fold != held_out) & (label == y)))
+        n_val = min(len(pool) - 1, max(1, int(round(val_fraction * len(pool))))) if len(pool) > 1 else 0
+        split[pool[:n_val]] = VAL
+    return split

@@ -12,6 +12,11 @@ Two tests run on the same splits:
   together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
   start position under a translation) is easily lost among many unrelated features.
 
+With ``data.folds`` = K > 1 both tests cross-fit: the trajectories are dealt into K folds
+(each label's count balanced per fold), each fold is scored by models trained on the other
+folds (early stopping on a validation share carved from them), and every statistic is taken
+on all N out-of-fold scores (:mod:`symsweep.verdicts.two_sample`, within folds and pooled).
+
 When the control fires, :mod:`symsweep.stages.matching` gives the cell a matched re-run;
 :mod:`symsweep.stages.sensitivity` shows, on planted violations, what the test can detect.
 
@@ -25,29 +30,28 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from symsweep.data.cache import cached_json
 from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema.fields import Schema
-from symsweep.stages.spec import OBSERVATIONAL, TestSpec, VerdictSpec
-from symsweep.util.seeding import arrays_hash, derive_seed, rng_for
-from symsweep.verdicts.devices import resolve_device
-from symsweep.verdicts.discriminator import (
-    RUNTIME_ONLY,
-    DiscriminatorConfig,
-    History,
-    Split,
-    Standardiser,
-    predict_logits,
-    train,
+from symsweep.stages.scoring import (
+    Discriminated,
+    EpochCallback,
+    accuracy_test,
+    fold_parts,
+    gru_scores,
+    outcome,
+    pooled_accuracy_test,
+    trees_scores,
 )
-from symsweep.verdicts.inputs import feature_groups, gru_inputs, padded_features
+from symsweep.stages.spec import OBSERVATIONAL, TestSpec, VerdictSpec
+from symsweep.util.seeding import arrays_hash, derive_seed
+from symsweep.verdicts.discriminator import RUNTIME_ONLY, DiscriminatorConfig, History
+from symsweep.verdicts.inputs import feature_groups, padded_features
 from symsweep.verdicts.rule import (
     ASYMMETRIC,
     CONFOUNDED,
@@ -55,32 +59,17 @@ from symsweep.verdicts.rule import (
     SYMMETRIC,
     TestResult,
     cell_verdict,
-    decide,
     equivalence_alpha,
     inside_margin,
 )
-from symsweep.verdicts.summary_discriminator import TreesConfig, fit_scores, summarise
-from symsweep.verdicts.two_sample import ScoreTests, bonferroni_min, equivalence_p, score_tests
+from symsweep.verdicts.two_sample import bonferroni_min
 
 log = logging.getLogger(__name__)
 
-EpochCallback = Callable[[int, float, float, float], None]
-
-
-@dataclass(frozen=True)
-class Discriminated:
-    """One discriminator's held-out outcome: accuracy (with its binomial test) and the
-    permutation statistics of its scores."""
-
-    name: str  # gru | trees
-    result: TestResult
-    scores: ScoreTests
-    p_equivalence: float  # accuracy shown below 0.5 + margin (two_sample.equivalence_p)
-
-    @property
-    def p_values(self) -> dict[str, float]:
-        return {f"{self.name}_accuracy": self.result.p_value, f"{self.name}_auc": self.scores.auc_p,
-                f"{self.name}_tail": self.scores.tail_p}
+#: Cross-fitted with decisive stopping on, the share of alpha the looks after each fold but the
+#: last may spend (Bonferroni over those K - 1 looks); the pooled test keeps the rest. A cell
+#: decided on one fold's scores stops there and skips the remaining trainings.
+FOLD_LOOK_SHARE = 0.1
 
 
 @dataclass(frozen=True)
@@ -118,6 +107,13 @@ class CellResult:
     #: modes both classes start from g applied to the starts, so a start that differs is the
     #: simulator refusing to take ``g s0`` as given: a property of the dynamics, not a confound
     mode: str = OBSERVATIONAL
+    #: cross-fitted: every fold's GRU history (``history`` is the first), and how many folds
+    #: were scored (fewer than ``folds`` when a look after a fold decided the cell)
+    fold_histories: tuple[History, ...] = ()
+    folds: int = 1
+    folds_scored: int = 1
+    #: the Bonferroni factor of the look the statistics come from (cross-fitted looks, above)
+    look_factor: float = 1.0
 
     @property
     def p_values(self) -> dict[str, float]:
@@ -125,8 +121,17 @@ class CellResult:
 
     @property
     def p_asymmetry(self) -> float:
-        """Some statistic of some discriminator beat chance (Bonferroni over all of them)."""
-        return bonferroni_min(list(self.p_values.values()))
+        """Some statistic of some discriminator beat chance (Bonferroni over all of them, and
+        over the cross-fitted looks)."""
+        return min(1.0, bonferroni_min(list(self.p_values.values())) * self.look_factor)
+
+    @property
+    def learned(self) -> bool:
+        """The GRU fitted its train split: cross-fitted, in more than half of the folds trained
+        (one fold's guard misfiring on noise must not cost a symmetric cell its verdict)."""
+        if not self.fold_histories:
+            return self.history.learned
+        return 2 * sum(h.learned for h in self.fold_histories) > len(self.fold_histories)
 
     @property
     def p_equivalence(self) -> float:
@@ -139,61 +144,34 @@ class CellResult:
         if self.mode == OBSERVATIONAL and self.init is not None and self.init.verdict == ASYMMETRIC:
             return CONFOUNDED
         sensitive = self.sensitivity is not None and self.sensitivity.shown
-        return cell_verdict(self.p_asymmetry, self.p_equivalence, self.history.learned, sensitive,
+        return cell_verdict(self.p_asymmetry, self.p_equivalence, self.learned, sensitive,
                             self.rule.alpha, equivalence_alpha(self.rule.confidence))
 
 
-def _splits(x: np.ndarray, lengths: np.ndarray, data: Labelled,
-            device: torch.device | str = "cpu") -> tuple[Split, Split, Split]:
-    """Train, validation and test as tensors on ``device``, standardised on the train split's real steps."""
-    tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
-    norm = Standardiser(x[tr], lengths[tr])
-    return tuple(Split.from_numpy(norm(x[m]), lengths[m], data.label[m], device) for m in (tr, va, te))
-
-
-def gru_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig, seed: int,
-               on_epoch: EpochCallback | None = None) -> tuple[np.ndarray, History]:
-    """Train on the train split, stop on validation; the test split's logits.
-
-    The three splits go to ``disc.device`` once. Training never sees the test split: it is
-    scored exactly once, by the model training returned, so its statistics stay valid
-    whatever the stopping rule looked at.
-    """
-    x = gru_inputs(x, lengths, disc.drop_static, disc.diffs)
-    train_split, val_split, test_split = _splits(x, lengths, data, resolve_device(disc.device))
-    model, hist = train(train_split, val_split, disc, seed, on_epoch)
-    return predict_logits(model, test_split).cpu().numpy().astype(np.float64), hist
-
-
-def trees_scores(x: np.ndarray, lengths: np.ndarray, data: Labelled, cfg: TreesConfig, seed: int) -> np.ndarray:
-    summary = summarise(x, lengths)
-    tr, va, te = (data.split == s for s in (TRAIN, VAL, TEST))
-    return fit_scores(summary[tr], data.label[tr], summary[va], data.label[va], summary[te], cfg, seed)
-
-
-def accuracy_test(scores: np.ndarray, labels: np.ndarray, rule: VerdictSpec) -> TestResult:
-    """The paper's statistic: accuracy of the scores thresholded at zero, as a binomial test."""
-    correct = int(((scores > 0) == labels.astype(bool)).sum())
-    return decide(correct, len(labels), rule.margin, rule.alpha, rule.confidence)
-
-
-def outcome(name: str, scores: np.ndarray, labels: np.ndarray, rule: VerdictSpec, seed: int) -> Discriminated:
-    """What a discriminator's test scores show: accuracy (threshold at zero) and the rest."""
-    result = accuracy_test(scores, labels, rule)
-    stats = score_tests(scores, labels, rule.tail_fraction, rng_for(seed, "ties", name))
-    return Discriminated(name, result, stats, equivalence_p(result.correct, result.n, rule.margin))
-
-
 def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig,
-                    verdict: VerdictSpec, seed: int, on_epoch: EpochCallback | None = None) -> tuple[TestResult, History]:
-    """The GRU's accuracy test alone (what the initial-state control runs)."""
-    logits, hist = gru_scores(x, lengths, data, disc, seed, on_epoch)
-    return accuracy_test(logits, data.label[data.split == TEST], verdict), hist
+                    verdict: VerdictSpec, seed: int, on_epoch: EpochCallback | None = None,
+                    folds: int = 1, fold_val: float = 1 / 6, fold_seed: int | None = None) -> tuple[TestResult, History]:
+    """The GRU's accuracy test alone (what the initial-state control runs), cross-fitted
+    when ``folds`` > 1 on the folds of ``fold_seed`` (default ``seed``); the history is then
+    the first fold's."""
+    if folds <= 1:
+        logits, hist = gru_scores(x, lengths, data, disc, seed, on_epoch)
+        return accuracy_test(logits, data.label[data.split == TEST], verdict), hist
+    fold, parts = fold_parts(data, folds, fold_val, seed if fold_seed is None else fold_seed)
+    scores, hists = np.zeros(len(data.label)), []
+    for k, part in enumerate(parts):
+        logits, hist = gru_scores(x, lengths, part, disc, derive_seed(seed, "fold", str(k)), on_epoch)
+        scores[fold == k] = logits
+        hists.append(hist)
+    return pooled_accuracy_test(scores, data.label, fold, verdict), hists[0]
 
 
 def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
                on_epoch: EpochCallback | None = None) -> CellResult:
-    """The trajectory test on features already built: both discriminators, every statistic."""
+    """The trajectory test on features already built: both discriminators, every statistic
+    (cross-fitted when ``spec.folds`` > 1)."""
+    if spec.folds > 1:
+        return crossfit_cell(x, lengths, data, spec, on_epoch)
     labels = data.label[data.split == TEST]
     logits, hist = gru_scores(x, lengths, data, spec.discriminator, derive_seed(spec.seed, "train"), on_epoch)
     found = [outcome("gru", logits, labels, spec.verdict, spec.seed)]
@@ -202,6 +180,51 @@ def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpe
         found.append(outcome("trees", scores, labels, spec.verdict, spec.seed))
     return CellResult(test=found[0].result, history=hist, init=None, n_train=data.count(TRAIN),
                       n_val=data.count(VAL), discriminators=tuple(found), rule=spec.verdict)
+
+
+def crossfit_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
+                  on_epoch: EpochCallback | None = None) -> CellResult:
+    """:func:`score_cell` cross-fitted over ``spec.folds`` folds.
+
+    With decisive stopping on, each fold but the last is one look: its own scores, its six
+    statistics, at level ``FOLD_LOOK_SHARE * alpha / (K - 1)``. A look that decides stops
+    the cell there; otherwise the pooled test of all N scores decides, its p-value divided
+    by the share left to it. Every look's p-value is exact on its fold alone (a model never
+    saw the fold it scores), so the chance that any look fires under the null stays at alpha.
+    """
+    K = spec.folds
+    fold, parts = fold_parts(data, K, spec.fold_val, spec.seed)
+    n = len(data.label)
+    gru, trees, scored, hists = np.zeros(n), np.zeros(n), np.zeros(n, dtype=bool), []
+    looks = bool(spec.discriminator.decisive)
+
+    def outcomes(mask: np.ndarray, folds: np.ndarray | None) -> tuple[Discriminated, ...]:
+        found = [outcome("gru", gru[mask], data.label[mask], spec.verdict, spec.seed, folds)]
+        if spec.trees.enabled:
+            found.append(outcome("trees", trees[mask], data.label[mask], spec.verdict, spec.seed, folds))
+        return tuple(found)
+
+    def result(found: tuple[Discriminated, ...], factor: float) -> CellResult:
+        part = parts[0]
+        return CellResult(test=found[0].result, history=hists[0], init=None, n_train=part.count(TRAIN),
+                          n_val=part.count(VAL), discriminators=found, rule=spec.verdict, fold_histories=tuple(hists),
+                          folds=K, folds_scored=len(hists), look_factor=factor)
+
+    for k, part in enumerate(parts):
+        test = fold == k
+        logits, hist = gru_scores(x, lengths, part, spec.discriminator, derive_seed(spec.seed, "train", str(k)),
+                                  on_epoch)
+        gru[test], scored = logits, scored | test
+        hists.append(hist)
+        if spec.trees.enabled:
+            trees[test] = trees_scores(x, lengths, part, spec.trees, derive_seed(spec.seed, "trees", str(k)))
+        if looks and k < K - 1:
+            decided = result(outcomes(test, None), (K - 1) / FOLD_LOOK_SHARE)
+            if decided.p_asymmetry < spec.verdict.alpha:
+                log.info("cross-fit: fold %d of %d decided the cell (p=%.2g); the rest are not trained",
+                         k + 1, K, decided.p_asymmetry)
+                return decided
+    return result(outcomes(scored, fold[scored]), 1.0 / (1.0 - FOLD_LOOK_SHARE) if looks else 1.0)
 
 
 def run_tests(
@@ -224,9 +247,10 @@ def control_key(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Sche
     trajectories have one, the labels and splits, the fed fields and the settings (less those
     that change only where and how fast it trains)."""
     disc = {k: v for k, v in asdict(spec.discriminator).items() if k not in RUNTIME_ONLY}
+    folds = {"folds": spec.folds, "fold_val": spec.fold_val} if spec.folds > 1 else {}  # folds=1: keys as before
     return arrays_hash([x[:, :1], np.minimum(lengths, 1), data.label, data.split],
                        {"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
-                        "seed": spec.seed}, length=16)
+                        "seed": spec.seed, **folds}, length=16)
 
 
 def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Schema,
@@ -235,7 +259,8 @@ def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Label
     ``spec.control_cache`` (no cache when that is None). The result is a deterministic function
     of what the key covers, so a hit returns exactly what a new run would."""
     def run() -> tuple[TestResult, str]:
-        return initial_state_control(x, lengths, data, schema, spec.discriminator, spec.verdict, spec.seed)
+        return initial_state_control(x, lengths, data, schema, spec.discriminator, spec.verdict, spec.seed,
+                                     spec.folds, spec.fold_val)
 
     if spec.control_cache is None:
         return run()
@@ -257,19 +282,23 @@ def initial_state_control(
     disc: DiscriminatorConfig,
     verdict: VerdictSpec,
     seed: int,
+    folds: int = 1,
+    fold_val: float = 1 / 6,
 ) -> tuple[TestResult, str]:
     """The two-sample test on first steps: all fed fields, then each alone; Bonferroni over them.
 
     Returns the most telling test, with its p-value multiplied by the number of tests, and
     the verdict that implies: asymmetric (so the cell is confounded) only if the corrected
     p is below alpha; symmetric only if every test's interval lies inside the margin.
+    Cross-fitted (``folds`` > 1) on the same folds as the trajectory test.
     """
     first, ones = x[:, :1], np.minimum(lengths, 1)
     groups = feature_groups(schema)
     tests = [("all", list(range(x.shape[-1])))] + (groups if len(groups) > 1 else [])
     results = []
     for name, idx in tests:
-        res, _ = classifier_test(first[:, :, idx], ones, data, disc, verdict, derive_seed(seed, "init-control", name))
+        res, _ = classifier_test(first[:, :, idx], ones, data, disc, verdict, derive_seed(seed, "init-control", name),
+                                 folds=folds, fold_val=fold_val, fold_seed=seed)
         results.append((name, res))
     name, best = min(results, key=lambda r: r[1].p_value)
     p = min(1.0, best.p_value * len(results))

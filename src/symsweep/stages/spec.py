@@ -143,6 +143,11 @@ class TestSpec:
     trees: TreesConfig = field(default_factory=TreesConfig)  # the second discriminator
     #: where initial-state controls are cached by content (stages/discriminate); None: not cached
     control_cache: Path | None = None
+    #: cross-fitting (``data.folds``): 1 is the single split; K > 1 scores every trajectory by
+    #: a model trained on the other K - 1 folds (stages/crossfit)
+    folds: int = 1
+    #: the share of each fold's training folds carved out for early stopping (val / (train + val))
+    fold_val: float = 1 / 6
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ from symsweep.stages.transform import labelled_key
 from symsweep.tracking.runs import run_name
 from symsweep.transforms import Transform, parse_transform
 from symsweep.util.containers import flatten, plain
-from symsweep.util.errors import DataError, SchemaError, SymsweepError
+from symsweep.util.errors import ConfigError, DataError, SchemaError, SymsweepError
 from symsweep.util.seeding import content_hash, file_hash
 from symsweep.verdicts.devices import resolve_device
 from symsweep.verdicts.discriminator import RUNTIME_ONLY, DiscriminatorConfig
@@ -151,6 +151,7 @@ def _env_schema(env_cfg: DictConfig) -> Schema:
 def validate(cfg: DictConfig) -> tuple[Schema, Transform]:
     """Everything that can be checked without data; raises SymsweepError with the reason."""
     resolve_device(cfg.discriminator.get("device", "auto"))  # cuda on a machine without one
+    resolve_folds(cfg)
     schema = make_schema(cfg.env, cfg.policy)
     transform = parse_transform(cfg.transform.spec, schema)
     if mode_of(cfg) != OBSERVATIONAL:
@@ -257,7 +258,9 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "policy": plain(cfg.policy),
         "transform": cfg.transform.spec,
         "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k not in RUNTIME_ONLY},
-        "data": {k: v for k, v in plain(cfg.data).items() if k != "rollout_workers"},  # same data for any
+        # Same data for any rollout_workers; folds=1 leaves the keys of single-split cells as they were.
+        "data": {k: v for k, v in plain(cfg.data).items()
+                 if k != "rollout_workers" and not (k == "folds" and int(v) == 1)},
         "verdict": plain(cfg.verdict),
         "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},
         "sensitivity": plain(cfg.sensitivity),
@@ -320,8 +323,20 @@ def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: T
                      path=where / f"seed{cfg.seed}-{key}.parquet", intervention=intervention)
 
 
+def resolve_folds(cfg: DictConfig) -> tuple[int, float]:
+    """``data.folds`` and the validation share carved from each fold's training folds."""
+    folds = cfg.data.get("folds", 1)
+    if isinstance(folds, bool) or not isinstance(folds, int) or folds < 1:
+        raise ConfigError(f"data.folds must be a whole number >= 1 (1: the single split), got {folds!r}")
+    splits = cfg.data.splits
+    return folds, float(splits.val) / (float(splits.train) + float(splits.val))
+
+
 def resolve_tests(cfg: DictConfig) -> TestSpec:
+    folds, fold_val = resolve_folds(cfg)
     return TestSpec(
+        folds=folds,
+        fold_val=fold_val,
         discriminator=DiscriminatorConfig(**plain(cfg.discriminator)),
         verdict=VerdictSpec(**{k: float(v) for k, v in plain(cfg.verdict).items()}),
         initial_state=bool(cfg.control.initial_state),

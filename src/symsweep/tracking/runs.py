@@ -349,7 +349,9 @@ class CellRun:
             "best_step": h.best_step,
             "steps_run": h.steps[-1] if h.steps else 0,
             "initial_loss": h.initial_loss,
-            "learned": float(h.learned),
+            "learned": float(result.learned),
+            "folds": result.folds,
+            "folds_scored": result.folds_scored,
         }
         metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5),
                        p_asymmetry=result.p_asymmetry, p_equivalence=result.p_equivalence)

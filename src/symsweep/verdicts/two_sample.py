@@ -15,6 +15,15 @@ exchangeable", which is what a symmetry means for the test split:
 
 Ties in the scores (the trees give few distinct values) are broken at random from the cell's
 seed; a tie-break independent of the labels keeps both tests exact.
+
+**Cross-fitted scores** (``data.folds`` > 1) come from K models, one per fold, on scales of
+their own, and each fold holds a fixed count of each label. So every statistic is taken
+within folds and summed: the rank sums of the folds (a stratified Mann-Whitney test), the tail
+counts of each fold's own top scores, and the correct counts. Given a fold's scores, its label
+arrangement is uniform, so each fold's count is exactly hypergeometric (the accuracy's too:
+:func:`fold_correct_pmf`), and the pooled null is their convolution. The one assumption is
+that the folds' label arrangements stay independent given all the scores, which the shared
+training data can break; ``benchmarks/calibration.py`` measures whether it does.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import binom, hypergeom, mannwhitneyu
+from scipy.stats import binom, hypergeom, mannwhitneyu, norm
 
 
 @dataclass(frozen=True)
@@ -71,10 +80,97 @@ def tail_test(scores: np.ndarray, labels: np.ndarray, fraction: float, rng: np.r
     return count, draws, draws * n1 / n, min(1.0, p)
 
 
-def score_tests(scores: np.ndarray, labels: np.ndarray, tail_fraction: float, rng: np.random.Generator) -> ScoreTests:
+def score_tests(scores: np.ndarray, labels: np.ndarray, tail_fraction: float, rng: np.random.Generator,
+                folds: np.ndarray | None = None) -> ScoreTests:
+    """AUC and tail count; with ``folds`` (cross-fitted scores) both within folds and pooled."""
+    if folds is not None and len(np.unique(folds)) > 1:
+        auc, auc_p = stratified_auc_test(scores, labels, folds, rng)
+        count, draws, expected, tail_p = stratified_tail_test(scores, labels, folds, tail_fraction, rng)
+        return ScoreTests(auc, auc_p, count, draws, expected, tail_p)
     auc, auc_p = auc_test(scores, labels, rng)
     count, draws, expected, tail_p = tail_test(scores, labels, tail_fraction, rng)
     return ScoreTests(auc, auc_p, count, draws, expected, tail_p)
+
+
+def _strata(folds: np.ndarray) -> list[np.ndarray]:
+    return [np.flatnonzero(folds == f) for f in np.unique(folds)]
+
+
+def _upper_tail(pmfs: list[np.ndarray], observed: int) -> float:
+    """P(sum >= observed) for independent counts with the given pmfs (each indexed from 0)."""
+    total = np.ones(1)
+    for pmf in pmfs:
+        total = np.convolve(total, pmf)
+    return float(min(1.0, total[max(0, observed):].sum()))
+
+
+def _hypergeom_pmf(n: int, n1: int, draws: int) -> np.ndarray:
+    """The pmf of how many of ``draws`` are label 1, indexed 0..draws."""
+    return hypergeom.pmf(np.arange(draws + 1), n, n1, draws)
+
+
+def fold_correct_pmf(n: int, n1: int, predicted: int) -> np.ndarray:
+    """The exact null pmf (indexed 0..n) of one fold's correct count, given its predictions.
+
+    With ``predicted`` of the fold's n trajectories called transformed and its n1 transformed
+    ones placed uniformly, the hits among the called are H ~ Hypergeom(n, n1, predicted), and
+    the correct count is H + (n - predicted - (n1 - H)) = 2H + n - predicted - n1: not
+    Binomial(n, 1/2) (its support has steps of 2, and its spread depends on ``predicted``)."""
+    pmf = np.zeros(n + 1)
+    h = np.arange(max(0, predicted + n1 - n), min(predicted, n1) + 1)
+    np.add.at(pmf, 2 * h + n - predicted - n1, hypergeom.pmf(h, n, n1, predicted))
+    return pmf
+
+
+def pooled_accuracy_p(scores: np.ndarray, labels: np.ndarray, folds: np.ndarray) -> float:
+    """The one-sided p-value of the pooled correct count of cross-fitted scores (threshold at
+    0): the convolution of the folds' exact conditional laws (:func:`fold_correct_pmf`)."""
+    y, pred = np.asarray(labels).astype(bool), np.asarray(scores) > 0
+    correct = int((pred == y).sum())
+    pmfs = [fold_correct_pmf(len(i), int(y[i].sum()), int(pred[i].sum())) for i in _strata(folds)]
+    return _upper_tail(pmfs, correct)
+
+
+def stratified_auc_test(scores: np.ndarray, labels: np.ndarray, folds: np.ndarray,
+                        rng: np.random.Generator) -> tuple[float, float]:
+    """The folds' Mann-Whitney U statistics summed, with the mean and variance of their
+    within-fold permutation laws (normal, with continuity, as :func:`auc_test`), and the
+    pooled AUC: the summed U over the summed pair counts."""
+    y = np.asarray(labels).astype(bool)
+    u = mean = var = pairs = 0.0
+    for idx in _strata(folds):
+        yk, n1 = y[idx], int(y[idx].sum())
+        n0 = len(idx) - n1
+        if n1 == 0 or n0 == 0:
+            continue
+        ranks = _ranks(np.asarray(scores, dtype=float)[idx], rng).astype(float) + 1.0
+        u += ranks[yk].sum() - n1 * (n1 + 1) / 2
+        mean += n1 * n0 / 2
+        var += n1 * n0 * (len(idx) + 1) / 12
+        pairs += n1 * n0
+    if pairs == 0:
+        return math.nan, 1.0
+    return u / pairs, float(norm.sf((u - mean - 0.5) / math.sqrt(var)))
+
+
+def stratified_tail_test(scores: np.ndarray, labels: np.ndarray, folds: np.ndarray, fraction: float,
+                         rng: np.random.Generator, min_draws: int = 10) -> tuple[int, int, float, float]:
+    """Transformed trajectories among each fold's own top ``fraction`` (the folds together
+    count at least ``min_draws``), summed; the null is the convolution of the folds'
+    hypergeometric laws. Returns (count, draws, expected, p)."""
+    y = np.asarray(labels).astype(bool)
+    strata = _strata(folds)
+    per_fold = int(math.ceil(min_draws / len(strata)))
+    count = draws = 0
+    expected, pmfs = 0.0, []
+    for idx in strata:
+        n, n1 = len(idx), int(y[idx].sum())
+        d = min(n, max(per_fold, int(math.ceil(fraction * n))))
+        top = idx[np.argsort(_ranks(np.asarray(scores, dtype=float)[idx], rng))[n - d:]]
+        count, draws = count + int(y[top].sum()), draws + d
+        expected += d * n1 / n if n else 0.0
+        pmfs.append(_hypergeom_pmf(n, n1, d))
+    return count, draws, expected, _upper_tail(pmfs, count)
 
 
 def equivalence_p(correct: int, n: int, margin: float) -> float:
