@@ -2,16 +2,23 @@
 
 For each seed it rolls out billiard (the quick sweep's settings unless overridden), labels it
 with the identity (the null holds exactly) and runs both discriminators and every statistic,
-as a sweep cell would, then runs the planted-violation control at each rarity. It prints:
+as a sweep cell would, then the cell's own planted-violation control (the sensitivity stage's
+rarities, smallest first). It prints:
 
 * the identity cells' false-"asymmetric" rate at alpha, with its exact 95% interval;
-* how often each planted rarity (``--rarities``) was detected: the power "symmetric" rests on;
+* how often identity reads asymmetric, symmetric, underpowered and inconclusive: on its own
+  (a job's verdict), and with both p-values multiplied by ``--family`` (Bonferroni over a
+  sweep of that many cells: never less strict than the Holm the report applies, so a
+  conservative stand-in for "each seed its own sweep");
+* how often the planted control found its smallest rarity: the power "symmetric" rests on;
 * how often each statistic alone fired on the identity cells (each should be near alpha);
-* the wall time per cell, trained and tested.
+* with ``--control c2`` (any transform that leaves the starts' law unchanged), how often the
+  initial-state control reads that cell confounded: a false alarm, at most alpha;
+* the wall time per identity cell, trained and tested.
 
 Usage::
 
-    python benchmarks/calibration.py --seeds 20 [--rarities 0.02 0.05] [hydra overrides, e.g. data.n_traj=2000]
+    python benchmarks/calibration.py --seeds 20 [--control c2] [hydra overrides, e.g. data.n_traj=2000 data.folds=3]
 
 It reports; it does not gate (``tests/test_calibration.py`` gates, at small sizes).
 """
@@ -22,6 +29,7 @@ import argparse
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 from scipy.stats import binomtest
@@ -29,51 +37,90 @@ from scipy.stats import binomtest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 
-from symsweep.stages.discriminate import run_tests, score_cell  # noqa: E402
+from symsweep.stages.discriminate import initial_state_control, run_tests, score_cell  # noqa: E402
 from symsweep.stages.rollout import ensure_trajectories  # noqa: E402
-from symsweep.stages.sensitivity import plant  # noqa: E402
+from symsweep.stages.sensitivity import plant, planted_control  # noqa: E402
 from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E402
 from symsweep.sweep.systems import resolve_cell  # noqa: E402
 from symsweep.util.seeding import rng_for  # noqa: E402
 from symsweep.verdicts.inputs import padded_features  # noqa: E402
+from symsweep.verdicts.rule import ASYMMETRIC, cell_verdict, equivalence_alpha  # noqa: E402
 from tests.helpers.config import compose_config  # noqa: E402
+
+
+def _rates(counts: Counter, seeds: int) -> str:
+    return ", ".join(f"{v} {counts.get(v, 0)}/{seeds}" for v in ("asymmetric", "symmetric", "underpowered", "inconclusive"))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--rarities", type=float, nargs="*", default=[0.02],
-                    help="planted rarities to try on every seed (each costs one more training)")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--family", type=int, default=10, help="cells in the sweep each seed stands for (the quick sweep: 10)")
+    ap.add_argument("--control", default="", help="a transform whose starts are invariant: count false 'confounded'")
+    ap.add_argument("--rarities", type=float, nargs="*", default=[],
+                    help="extra planted rarities to try on every seed (each costs one more cell's training)")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args()
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     with tempfile.TemporaryDirectory() as tmp:
-        fired, per_stat, detected, times = 0, {}, {}, []
-        rarities: tuple[float, ...] = ()
-        for seed in range(args.seeds):
+        fired, per_stat, detected, times = 0, Counter(), Counter(), []
+        alone, family, smallest, confounded = Counter(), Counter(), Counter(), 0
+        alpha = 0.01
+        for seed in seeds:
             cfg = compose_config("transform=identity", f"seed={seed}", f"paths.data={tmp}", "control.initial_state=false",
                                  *args.overrides)
             spec = resolve_cell(cfg)
-            rarities, alpha = tuple(args.rarities), spec.test.verdict.alpha
-            data = read_labelled(ensure_labelled(spec.labels, ensure_trajectories(spec.source), spec.source.key),
-                                 spec.labels.schema)
+            rule, alpha = spec.test.verdict, spec.test.verdict.alpha
+            schema = spec.labels.schema
+            rollout = ensure_trajectories(spec.source)
+            data = read_labelled(ensure_labelled(spec.labels, rollout, spec.source.key), schema)
             t0 = time.perf_counter()
-            result = run_tests(data, spec.labels.schema, spec.test)
+            result = run_tests(data, schema, spec.test)
             times.append(time.perf_counter() - t0)
             fired += result.p_asymmetry < alpha
             for k, p in result.p_values.items():
-                per_stat[k] = per_stat.get(k, 0) + (p < alpha)
-            x, lengths = padded_features(data.trajs, spec.labels.schema)
-            for rarity in rarities:
+                per_stat[k] += p < alpha
+            sens = planted_control(data, schema, spec.test, spec.sensitivity)
+            smallest[f"{sens.detected:g}"] += 1
+            eq_alpha = equivalence_alpha(rule.confidence)
+            v1 = cell_verdict(result.p_asymmetry, result.p_equivalence, result.learned, sens.shown, alpha, eq_alpha)
+            vf = cell_verdict(min(1.0, args.family * result.p_asymmetry), min(1.0, args.family * result.p_equivalence),
+                              result.learned, sens.shown, alpha, eq_alpha)
+            alone[v1] += 1
+            family[vf] += 1
+            x, lengths = padded_features(data.trajs, schema)
+            for rarity in args.rarities:
                 planted = plant(x, lengths, data, rarity, seed % x.shape[-1], rng_for(seed, "bench", str(rarity)))
-                hit = score_cell(planted, lengths, data, spec.test).p_asymmetry < alpha
-                detected[rarity] = detected.get(rarity, 0) + hit
-            print(f"seed {seed}: identity p={result.p_asymmetry:.3g} (gru {100 * result.test.accuracy:.1f}%), "
-                  f"planted detected at {[r for r in rarities if detected.get(r)]} so far, {times[-1]:.1f} s", flush=True)
-        ci = binomtest(fired, args.seeds).proportion_ci(0.95, method="exact")
-        print(f"\nidentity false 'asymmetric' at alpha={alpha}: {fired}/{args.seeds} = {fired / args.seeds:.3f} "
+                detected[rarity] += score_cell(planted, lengths, data, spec.test).p_asymmetry < alpha
+            line = (f"seed {seed}: identity p={result.p_asymmetry:.3g} p_eq={result.p_equivalence:.3g} "
+                    f"(gru {100 * result.test.accuracy:.1f}%, trees {100 * result.discriminators[-1].result.accuracy:.1f}%, "
+                    f"n={result.test.n}, learned {result.learned}), planted found at {sens.detected:g}, "
+                    f"alone {v1}, in {args.family} {vf}, {times[-1]:.1f} s")
+            if args.control:
+                ccfg = compose_config(f"transform={args.control}", f"seed={seed}", f"paths.data={tmp}", *args.overrides)
+                cspec = resolve_cell(ccfg)
+                cdata = read_labelled(ensure_labelled(cspec.labels, rollout, cspec.source.key), schema)
+                cx, clen = padded_features(cdata.trajs, schema)
+                init, field = initial_state_control(cx, clen, cdata, schema, cspec.test.discriminator, cspec.test.verdict,
+                                                    seed, cspec.test.folds, cspec.test.fold_val)
+                confounded += init.verdict == ASYMMETRIC
+                line += f"; {args.control} starts {100 * init.accuracy:.1f}% on {field}, p={init.p_value:.3g} ({init.verdict})"
+            print(line, flush=True)
+        n = args.seeds
+        ci = binomtest(fired, n).proportion_ci(0.95, method="exact")
+        print(f"\nidentity false 'asymmetric' at alpha={alpha}: {fired}/{n} = {fired / n:.3f} "
               f"(exact 95% CI [{ci.low:.3f}, {ci.high:.3f}])")
-        print("each statistic alone fired: " + ", ".join(f"{k} {v}/{args.seeds}" for k, v in per_stat.items()))
-        print("planted detected: " + ", ".join(f"rarity {r:g}: {detected[r]}/{args.seeds}" for r in rarities))
+        print(f"identity verdicts, each alone: {_rates(alone, n)}")
+        print(f"identity verdicts, Bonferroni over {args.family} cells: {_rates(family, n)}")
+        print("planted control, smallest rarity found: " + ", ".join(f"{r}: {c}/{n}" for r, c in sorted(smallest.items())))
+        print("each statistic alone fired: " + ", ".join(f"{k} {v}/{n}" for k, v in per_stat.items()))
+        if args.rarities:
+            print("planted detected: " + ", ".join(f"rarity {r:g}: {detected[r]}/{n}" for r in args.rarities))
+        if args.control:
+            cc = binomtest(confounded, n).proportion_ci(0.95, method="exact")
+            print(f"{args.control} read confounded by the initial-state control: {confounded}/{n} "
+                  f"(exact 95% CI [{cc.low:.3f}, {cc.high:.3f}])")
         print(f"median seconds per identity cell (both discriminators): {sorted(times)[len(times) // 2]:.1f}")
 
 
