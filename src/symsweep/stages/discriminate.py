@@ -114,6 +114,7 @@ class CellResult:
     folds_scored: int = 1
     #: the Bonferroni factor of the look the statistics come from (cross-fitted looks, above)
     look_factor: float = 1.0
+    n_traj: int = 0  # trajectories in the dataset the cell was decided on (train, validation and test)
 
     @property
     def p_values(self) -> dict[str, float]:
@@ -179,7 +180,7 @@ def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpe
         scores = trees_scores(x, lengths, data, spec.trees, derive_seed(spec.seed, "trees"))
         found.append(outcome("trees", scores, labels, spec.verdict, spec.seed))
     return CellResult(test=found[0].result, history=hist, init=None, n_train=data.count(TRAIN),
-                      n_val=data.count(VAL), discriminators=tuple(found), rule=spec.verdict)
+                      n_val=data.count(VAL), discriminators=tuple(found), rule=spec.verdict, n_traj=len(data.label))
 
 
 def crossfit_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
@@ -208,7 +209,7 @@ def crossfit_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: Test
         part = parts[0]
         return CellResult(test=found[0].result, history=hists[0], init=None, n_train=part.count(TRAIN),
                           n_val=part.count(VAL), discriminators=found, rule=spec.verdict, fold_histories=tuple(hists),
-                          folds=K, folds_scored=len(hists), look_factor=factor)
+                          folds=K, folds_scored=len(hists), look_factor=factor, n_traj=n)
 
     for k, part in enumerate(parts):
         test = fold == k

@@ -173,6 +173,7 @@ def _pooled(cell: tuple[str, str, str], ok: list, rule: VerdictSpec, mode: str =
         learned=all(x.get("learned", 1.0) > 0 for x in m),
         planted_rarity=planted, planted_required=min(required) if all(math.isfinite(q) for q in required) else math.nan,
         test=mode,
+        n_traj=int(sum(x.get("n_traj", 0) for x in m)),
     )
 
 

@@ -41,6 +41,7 @@ class Row:
     planted_required: float = float("nan")  # what "symmetric" needed (NaN: no planted control)
     test: str = "observational"  # the test mode (config group ``test``): a row per mode
     refuted_by: str = ""  # why a cell that read symmetric is underpowered: another cell refutes it
+    n_traj: int = 0  # trajectories that decided the row (summed over its seeds; 0: recorded before it was)
 
     @property
     def policy_label(self) -> str:

@@ -351,6 +351,7 @@ class CellRun:
             "initial_loss": h.initial_loss,
             "learned": float(result.learned),
             "folds": result.folds,
+            "n_traj": result.n_traj,
             "folds_scored": result.folds_scored,
         }
         metrics.update(verdict_code=VERDICT_CODES[result.verdict], distance_from_chance=abs(t.accuracy - 0.5),
