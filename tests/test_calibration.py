@@ -39,8 +39,10 @@ def _cell(tmp_path, seed: int, transform: str, *overrides: str):
     return run_tests(data, spec.labels.schema, spec.test), spec.test.verdict.alpha
 
 
-def test_identity_false_asymmetric_rate_is_at_most_alpha(tmp_path):
-    results = [_cell(tmp_path, seed, "identity") for seed in range(SEEDS)]
+@pytest.mark.parametrize("folds", [1, 3])
+def test_identity_false_asymmetric_rate_is_at_most_alpha(tmp_path, folds):
+    """Cross-fitted too: the folds share training data, and this is where that would show."""
+    results = [_cell(tmp_path, seed, "identity", f"data.folds={folds}") for seed in range(SEEDS)]
     alpha = results[0][1]
     p = [r.p_asymmetry for r, _ in results]
     for level in (alpha, 0.05, 0.2):
