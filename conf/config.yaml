@@ -24,6 +24,12 @@ data:
   # (each label balanced per fold), scores each fold by discriminators trained on the others
   # (early stopping on val / (train + val) of them; the splits above then only set that share)
   # and tests on all n_traj out-of-fold scores. 1: the single split (the paper's setting).
+  # 3 decided every cell of the quick sweep at 2,000 trajectories (seed 0), where the single
+  # split left 4 of 5 symmetric cells inconclusive; it costs up to 3 trainings per cell. The
+  # default stays 1: at the experiments' sizes the single split decides already, and the
+  # 10-seed calibration found the GRU's pooled accuracy spreading 2.1x the binomial variance
+  # (docs/verdicts.md#cross-fitting), so cross-fitted p-values are approximate until the
+  # 20-seed run says otherwise. Use data.folds=3 for datasets of 1,000-5,000 trajectories.
   folds: 1
 
 # How held-out scores become a verdict (docs/verdicts.md). A cell is asymmetric if any of six
