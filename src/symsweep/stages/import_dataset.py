@@ -14,7 +14,14 @@ import numpy as np
 from symsweep.data.cache import cached_output
 from symsweep.data.store import read_trajectories, write_trajectories
 from symsweep.data.trajectories import Trajectories
-from symsweep.stages.spec import DatasetSpec
+from symsweep.stages.spec import DatasetSpec, MinariSpec
+
+
+def imported_meta(spec: DatasetSpec | MinariSpec) -> dict:
+    """What an imported file records of where it came from: the same keys for every dataset
+    input, so the stages after it read a Parquet import and a Minari import alike."""
+    return {"kind": "imported", "env": spec.env_name, "policy": spec.policy_name, "seed": spec.seed,
+            "config_hash": spec.key, "schema": spec.schema.to_dict()}
 
 
 def import_dataset(spec: DatasetSpec) -> Path:
@@ -33,15 +40,7 @@ def import_dataset(spec: DatasetSpec) -> Path:
             traj_id=np.concatenate([p.row_traj + o for p, o in zip(parts, offsets, strict=True)]).astype(np.int64),
             t=np.concatenate([p.t for p in parts]),
             columns={c: np.concatenate([p.columns[c] for p in parts]) for c in schema.columns},
-            meta={
-                "kind": "imported",
-                "env": spec.env_name,
-                "policy": spec.policy_name,
-                "seed": spec.seed,
-                "config_hash": spec.key,
-                "schema": schema.to_dict(),
-                "sources": [str(f) for f in spec.files],
-            },
+            meta=imported_meta(spec) | {"sources": [str(f) for f in spec.files]},
         )
         write_trajectories(tmp, trajs)
 

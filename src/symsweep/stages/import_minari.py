@@ -25,6 +25,7 @@ from symsweep.data.cache import cached_output
 from symsweep.data.minari_store import open_dataset, spaces
 from symsweep.data.store import write_trajectories
 from symsweep.data.trajectories import Trajectories
+from symsweep.stages.import_dataset import imported_meta
 from symsweep.stages.spec import MinariSpec
 from symsweep.util.errors import DataError
 from symsweep.util.progress import progress_bar
@@ -89,14 +90,7 @@ def import_minari(spec: MinariSpec) -> Path:
     def build(tmp: Path) -> None:
         trajs = read_minari(spec.dataset_id)  # its columns were checked against the schema by the edge
         schema.check_values(trajs.columns, f"Minari dataset {spec.dataset_id!r}")
-        trajs.meta.update({
-            "kind": "imported",
-            "env": spec.env_name,
-            "policy": spec.policy_name,
-            "seed": spec.seed,
-            "config_hash": spec.key,
-            "schema": schema.to_dict(),
-        })
+        trajs.meta.update(imported_meta(spec))
         write_trajectories(tmp, trajs)
 
     cached_output(spec.path, build, f"Minari dataset {spec.dataset_id}")
