@@ -17,8 +17,8 @@ from symsweep.envs.gym_wrapper import SimEnv
 from symsweep.envs.uav_wind import STATE_COLUMNS as UAV_COLUMNS
 from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.groups.algebra import INF, element_name
+from symsweep.schema.transforms import parse_transform
 from symsweep.sweep.grid import config_dir
-from symsweep.transforms import parse_transform
 from symsweep.util.errors import ConfigError, SymsweepError
 
 

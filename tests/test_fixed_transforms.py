@@ -16,9 +16,9 @@ from omegaconf import OmegaConf
 
 from symsweep.envs.billiard import BilliardSim, BilliardState
 from symsweep.schema.parse import parse_schema
+from symsweep.schema.transforms import parse_transform, sort_key
 from symsweep.sweep.grid import expand
 from symsweep.sweep.systems import validate
-from symsweep.transforms import parse_transform, sort_key
 from symsweep.util.errors import TransformError
 from tests.helpers.cli import read_table, run_cli
 from tests.test_transforms import S2, S3

@@ -51,7 +51,7 @@ def test_each_fixed_element_is_placed_exactly(name, kind, degrees):
 def test_the_placed_element_is_the_matrix_the_transform_applies():
     """Cross-check against the transform's own matrices, not against the same formula."""
     from symsweep.schema.fields import Schema
-    from symsweep.transforms import parse_transform
+    from symsweep.schema.transforms import parse_transform
 
     for name in ("c3", "c8+reflect_x", "mirror30_z", "rot-45_z+mirror10_z", "c6+c4"):
         R, _ = parse_transform(name, Schema(PLANE, ())).sample(1, np.random.default_rng(0))

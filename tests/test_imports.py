@@ -154,6 +154,7 @@ def test_the_edge_rule_sees_module_level_and_uncommented_local_imports():
 
 
 def test_the_package_folder_reads_in_one_screen():
-    """``ls src/symsweep`` is the pipeline's table of contents (docs/layout.md): at most 20 entries."""
-    entries = sorted(p.name for p in PACKAGE.iterdir() if p.name != "__pycache__")
+    """``ls src/symsweep`` is the pipeline's table of contents (docs/layout.md): at most 20 entries,
+    counting the ``__pycache__`` that any run leaves there."""
+    entries = sorted({p.name for p in PACKAGE.iterdir()} | {"__pycache__"})
     assert len(entries) <= 20, entries

@@ -15,6 +15,7 @@ from symsweep.envs.billiard import BilliardSim
 from symsweep.envs.gymnasium_sim import GymnasiumSim
 from symsweep.envs.reset_hooks import resolve_hook
 from symsweep.envs.uav_wind import UAVWindSim
+from symsweep.schema.transforms import parse_transform
 from symsweep.stages.discriminate import (
     cached_initial_state_control,
     control_key,
@@ -27,7 +28,6 @@ from symsweep.stages.spec import INTERVENTIONAL, REPLAY, InterventionSpec, TestS
 from symsweep.stages.workers import rollout
 from symsweep.sweep.systems import make_schema, resolve_cell, system, validate
 from symsweep.tracking.results import Row
-from symsweep.transforms import parse_transform
 from symsweep.util.errors import SchemaError
 from symsweep.util.seeding import rng_for
 from symsweep.verdicts.discriminator import DiscriminatorConfig

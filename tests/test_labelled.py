@@ -14,9 +14,9 @@ from symsweep.data.trajectories import Trajectories
 from symsweep.envs.billiard import BilliardSim
 from symsweep.policies.random import GaussianPolicy
 from symsweep.schema.parse import parse_schema
+from symsweep.schema.transforms import parse_transform
 from symsweep.stages.simulate import simulate
 from symsweep.stages.transform import label_and_transform, read_labelled
-from symsweep.transforms import parse_transform
 from symsweep.util.errors import DataError
 from symsweep.util.seeding import rng_for
 

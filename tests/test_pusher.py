@@ -166,10 +166,10 @@ def test_schema_transforms_columns_as_the_physics_does(pusher):
     """conf/env/pusher.yaml acts on the columns exactly like g_obs / g_act (to float32)."""
     from hydra import compose, initialize_config_dir
 
+    from symsweep.schema.transforms import parse_transform
     from symsweep.stages.rollout import check_columns
     from symsweep.sweep.grid import config_dir
     from symsweep.sweep.systems import make_schema, make_sim
-    from symsweep.transforms import parse_transform
 
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
         env = compose("config", overrides=["env=pusher"]).env

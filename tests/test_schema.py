@@ -168,7 +168,7 @@ def test_omegaconf_input_accepted():
 def test_1d_frame_reflects_and_translates_but_never_rotates():
     import numpy as np
 
-    from symsweep.transforms import parse_transform
+    from symsweep.schema.transforms import parse_transform
     from symsweep.util.errors import TransformError
 
     spec = {

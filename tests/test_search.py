@@ -12,10 +12,10 @@ import pytest
 
 from symsweep.data.trajectories import Trajectories
 from symsweep.schema.fields import Field, Frame, Schema
+from symsweep.schema.transforms import parse_transform
 from symsweep.search.families import Family, families, whole_spec
 from symsweep.search.objective import SummaryMMD, directions, support
 from symsweep.search.optimise import descend, profile_minima, read_lattice, search_family
-from symsweep.transforms import parse_transform
 from symsweep.util.errors import ConfigError, DataError
 from tests.helpers.cli import run_cli
 

@@ -1,4 +1,4 @@
-"""Property tests for the transform library (symsweep.transforms) acting through Schema.apply."""
+"""Property tests for the transform library (symsweep.schema.transforms) acting through Schema.apply."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from symsweep.schema.fields import wrap_angle
 from symsweep.schema.parse import parse_schema
-from symsweep.transforms import parse_transform
+from symsweep.schema.transforms import parse_transform
 from symsweep.util.errors import SchemaError, TransformError
 
 SETTINGS = settings(max_examples=60, deadline=None)

@@ -16,7 +16,7 @@ from gymnasium.utils.env_checker import check_env
 
 import symsweep.envs  # noqa: F401 - registers the env IDs
 from symsweep.envs.uav_wind import UAVState, UAVWindSim
-from symsweep.transforms import rotation_matrices
+from symsweep.schema.transforms import rotation_matrices
 
 STEPS = 150
 TOL = 1e-6
@@ -214,9 +214,9 @@ def test_tiny_uav_sweep_end_to_end(workdir):
 def test_uav_schema_refuses_rotations_it_cannot_apply():
     from hydra import compose, initialize_config_dir
 
+    from symsweep.schema.transforms import parse_transform
     from symsweep.sweep.grid import config_dir
     from symsweep.sweep.systems import make_schema
-    from symsweep.transforms import parse_transform
     from symsweep.util.errors import TransformError
 
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):

@@ -30,12 +30,12 @@ from pathlib import Path
 
 from rich.console import Console
 
+from symsweep.schema.transforms import sort_key
 from symsweep.stages.report import collate
 from symsweep.tracking import tables
 from symsweep.tracking.answers import best_answers
 from symsweep.tracking.results import Row
 from symsweep.tracking.runs import Tracker, tracking_uri
-from symsweep.transforms import sort_key
 from symsweep.util.cli import run
 from symsweep.util.errors import SymsweepError
 

@@ -54,7 +54,7 @@ from symsweep.groups.algebra import (
 from symsweep.groups.gspaces import escnn_gspace
 from symsweep.schema.fields import Schema
 from symsweep.schema.parse import parse_schema
-from symsweep.transforms import parse_transform
+from symsweep.schema.transforms import parse_transform
 from symsweep.util.containers import plain
 from symsweep.util.errors import ConfigError, TransformError
 

@@ -32,7 +32,7 @@ from fractions import Fraction
 import numpy as np
 
 from symsweep.schema.fields import PLANE_AXES, Frame, Schema
-from symsweep.transforms import parse_transform
+from symsweep.schema.transforms import parse_transform
 from symsweep.util.errors import TransformError
 
 #: The finest rotation a group can hold: 1/720 of a turn (half a degree).

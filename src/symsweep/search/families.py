@@ -1,7 +1,7 @@
 """The families of isometries the search moves through, each a circle of named transforms.
 
 A family is one parameter (an angle, in degrees) and a period, and each of its points is an
-ordinary transform spec (:mod:`symsweep.transforms`), so every candidate the search scores
+ordinary transform spec (:mod:`symsweep.schema.transforms`), so every candidate the search scores
 acts on every geometric field of the schema exactly as a named cell would, and every element
 it proposes can become a cell under the name it was scored by:
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from symsweep.data.trajectories import Trajectories
 from symsweep.schema.fields import Schema
-from symsweep.transforms import Transform, parse_transform
+from symsweep.schema.transforms import Transform, parse_transform
 from symsweep.util.errors import DataError
 from symsweep.util.seeding import rng_for
 from symsweep.verdicts.inputs import padded_features

@@ -34,9 +34,9 @@ import numpy as np
 from symsweep.data.labelled import Labelled, split_and_label
 from symsweep.data.trajectories import Trajectories
 from symsweep.schema.fields import Schema
+from symsweep.schema.transforms import Transform
 from symsweep.stages.simulate import Batch, Starts, assemble, batch_sizes, run_batch
 from symsweep.stages.spec import REPLAY, InterventionSpec
-from symsweep.transforms import Transform
 from symsweep.util.errors import DataError
 from symsweep.util.seeding import rng_for
 

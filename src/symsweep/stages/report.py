@@ -24,6 +24,7 @@ from rich.console import Console
 from rich.table import Table
 
 from symsweep.data.store import atomic_path
+from symsweep.schema.transforms import sort_key
 from symsweep.stages.group_summary import frames_of, refute, write_groups
 from symsweep.stages.scans import write_scans
 from symsweep.stages.spec import MODES, OBSERVATIONAL, VerdictSpec
@@ -44,7 +45,6 @@ from symsweep.tracking.runs import (
     Tracker,
     ui_path,
 )
-from symsweep.transforms import sort_key
 from symsweep.util.errors import SymsweepError
 from symsweep.verdicts.rule import (
     CONFOUNDED,

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from symsweep.data.store import atomic_path
+from symsweep.schema.transforms import scan_point
 from symsweep.tracking import tables
 from symsweep.tracking.plots import scan_plot
 from symsweep.tracking.results import Row
-from symsweep.transforms import scan_point
 from symsweep.verdicts.rule import SYMMETRIC
 
 UNITS = {"rot": "angle (degrees)", "mirror": "mirror line angle (degrees)", "shift": "offset"}

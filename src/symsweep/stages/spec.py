@@ -20,7 +20,7 @@ from typing import Any
 from symsweep.envs.base import BatchedSim
 from symsweep.policies.base import Policy
 from symsweep.schema.fields import Schema
-from symsweep.transforms import Transform
+from symsweep.schema.transforms import Transform
 from symsweep.verdicts.discriminator import DiscriminatorConfig
 from symsweep.verdicts.summary_discriminator import TreesConfig
 

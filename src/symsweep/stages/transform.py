@@ -27,9 +27,9 @@ from symsweep.data.labelled import Labelled, split_and_label
 from symsweep.data.store import read_metadata, read_trajectories, write_trajectories
 from symsweep.data.trajectories import Trajectories
 from symsweep.schema.fields import Schema
+from symsweep.schema.transforms import Transform
 from symsweep.stages.intervene import intervene
 from symsweep.stages.spec import OBSERVATIONAL, LabelSpec
-from symsweep.transforms import Transform
 from symsweep.util.errors import DataError
 from symsweep.util.seeding import content_hash, rng_for
 

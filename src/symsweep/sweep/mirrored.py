@@ -18,9 +18,9 @@ import numpy as np
 from omegaconf import DictConfig
 
 from symsweep.data.trajectories import Trajectories
+from symsweep.schema.transforms import parse_transform
 from symsweep.stages.simulate import Starts, assemble, run_batch
 from symsweep.sweep.systems import make_policy, make_schema, make_sim
-from symsweep.transforms import parse_transform
 from symsweep.util.errors import SchemaError
 from symsweep.util.seeding import rng_for
 

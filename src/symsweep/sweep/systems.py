@@ -24,6 +24,7 @@ from symsweep.envs.base import BatchedSim
 from symsweep.policies.base import Policy
 from symsweep.schema.fields import Schema
 from symsweep.schema.parse import parse_schema
+from symsweep.schema.transforms import Transform, parse_transform
 from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.spec import (
     INTERVENTIONAL,
@@ -47,7 +48,6 @@ from symsweep.sweep.minari_source import check_minari, is_minari, resolve_minari
 from symsweep.sweep.restartable import can_restart, check_restartable
 from symsweep.tracking.answers import INTERVENED_KEY, MATCHED_KEY
 from symsweep.tracking.runs import run_name
-from symsweep.transforms import Transform, parse_transform
 from symsweep.util.containers import flatten, plain
 from symsweep.util.errors import ConfigError, SchemaError, SymsweepError
 from symsweep.util.seeding import content_hash
