@@ -72,7 +72,8 @@ def test_billiard_without_gravity(fresh_workdir):
     intervened = table[("billiard", "random", "translate_x@intervened")]
     assert abs(float(intervened["init_accuracy"]) - 0.5) < 0.05, intervened
     assert intervened["verdict"] == "asymmetric", intervened
-    assert int(intervened["n_test"]) == 2250  # every trajectory, where matching kept a part
+    # every test trajectory of the raw cell, where matching kept only a part
+    assert int(intervened["n_test"]) == int(table[("billiard", "random", "translate_x")]["n_test"])
     assert intervened["best_answer"] == "True" and table[("billiard", "random", "translate_x")]["best_answer"] == "False"
     assert not any(t.endswith("@matched") for (_, _, t) in table)
     row = table[("billiard", "random", "identity")]
