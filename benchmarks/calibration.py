@@ -14,11 +14,13 @@ rarities, smallest first). It prints:
 * how often each statistic alone fired on the identity cells (each should be near alpha);
 * with ``--control c2`` (any transform that leaves the starts' law unchanged), how often the
   initial-state control reads that cell confounded: a false alarm, at most alpha;
+* each discriminator's pooled accuracy spread over the seeds against Binomial(n, 1/2): the
+  variance ratio and its chi-square p-value (a ratio above 1 is what dependent folds do);
 * the wall time per identity cell, trained and tested.
 
 Usage::
 
-    python benchmarks/calibration.py --seeds 20 [--control c2] [hydra overrides, e.g. data.n_traj=2000 data.folds=3]
+    python benchmarks/calibration.py --seeds 20 [--control c2] [hydra overrides, e.g. data.n_traj=2000]
 
 It reports; it does not gate (``tests/test_calibration.py`` gates, at small sizes).
 """
@@ -32,7 +34,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from scipy.stats import binomtest
+from scipy.stats import binomtest, chi2
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
@@ -40,6 +42,7 @@ sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 from symsweep.stages.discriminate import initial_state_control, run_tests, score_cell  # noqa: E402
 from symsweep.stages.rollout import ensure_trajectories  # noqa: E402
 from symsweep.stages.sensitivity import plant, planted_control  # noqa: E402
+from symsweep.stages.spec import with_folds  # noqa: E402
 from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E402
 from symsweep.sweep.systems import resolve_cell  # noqa: E402
 from symsweep.util.seeding import rng_for  # noqa: E402
@@ -66,6 +69,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         fired, per_stat, detected, times = 0, Counter(), Counter(), []
         alone, family, smallest, confounded = Counter(), Counter(), Counter(), 0
+        spread: dict[str, list[float]] = {}
         alpha = 0.01
         for seed in seeds:
             cfg = compose_config("transform=identity", f"seed={seed}", f"paths.data={tmp}", "control.initial_state=false",
@@ -79,6 +83,8 @@ def main() -> None:
             result = run_tests(data, schema, spec.test)
             times.append(time.perf_counter() - t0)
             fired += result.p_asymmetry < alpha
+            for d in result.discriminators:  # (correct - n/2)^2 / (n/4): chi-square(1) under Binomial(n, 1/2)
+                spread.setdefault(d.name, []).append((d.result.correct - d.result.n / 2) ** 2 / (d.result.n / 4))
             for k, p in result.p_values.items():
                 per_stat[k] += p < alpha
             sens = planted_control(data, schema, spec.test, spec.sensitivity)
@@ -92,7 +98,7 @@ def main() -> None:
             x, lengths = padded_features(data.trajs, schema)
             for rarity in args.rarities:
                 planted = plant(x, lengths, data, rarity, seed % x.shape[-1], rng_for(seed, "bench", str(rarity)))
-                detected[rarity] += score_cell(planted, lengths, data, spec.test).p_asymmetry < alpha
+                detected[rarity] += score_cell(planted, lengths, data, with_folds(spec.test, len(data.label))).p_asymmetry < alpha
             line = (f"seed {seed}: identity p={result.p_asymmetry:.3g} p_eq={result.p_equivalence:.3g} "
                     f"(gru {100 * result.test.accuracy:.1f}%, trees {100 * result.discriminators[-1].result.accuracy:.1f}%, "
                     f"n={result.test.n}, learned {result.learned}), planted found at {sens.detected:g}, "
@@ -102,8 +108,9 @@ def main() -> None:
                 cspec = resolve_cell(ccfg)
                 cdata = read_labelled(ensure_labelled(cspec.labels, rollout, cspec.source.key), schema)
                 cx, clen = padded_features(cdata.trajs, schema)
-                init, field = initial_state_control(cx, clen, cdata, schema, cspec.test.discriminator, cspec.test.verdict,
-                                                    seed, cspec.test.folds, cspec.test.fold_val)
+                ctest = with_folds(cspec.test, len(cdata.label))
+                init, field = initial_state_control(cx, clen, cdata, schema, ctest.discriminator, ctest.verdict,
+                                                    seed, ctest.folds, ctest.fold_val)
                 confounded += init.verdict == ASYMMETRIC
                 line += f"; {args.control} starts {100 * init.accuracy:.1f}% on {field}, p={init.p_value:.3g} ({init.verdict})"
             print(line, flush=True)
@@ -121,6 +128,9 @@ def main() -> None:
             cc = binomtest(confounded, n).proportion_ci(0.95, method="exact")
             print(f"{args.control} read confounded by the initial-state control: {confounded}/{n} "
                   f"(exact 95% CI [{cc.low:.3f}, {cc.high:.3f}])")
+        for name, z2 in spread.items():
+            print(f"{name} pooled accuracy: variance {sum(z2) / n:.2f} times Binomial(n, 1/2)'s "
+                  f"(chi-square on {n} seeds, p={chi2.sf(sum(z2), n):.3g})")
         print(f"median seconds per identity cell (both discriminators): {sorted(times)[len(times) // 2]:.1f}")
 
 

@@ -16,21 +16,23 @@ seed: 0
 
 data:
   n_traj: 5000            # per (env, policy, seed); half transformed; 2,000 land in the test split
+  # More trajectories for a cell that reads inconclusive or underpowered, on a simulated source
+  # (docs/verdicts.md#more-trajectories): it is tested again at 2n, 4n, ... up to max_traj, and
+  # every p-value is multiplied by the number of planned sizes (Bonferroni over the looks).
+  # null: n_traj only. Refused for datasets (Parquet, Minari), which stay as given.
+  max_traj: null
   splits: {train: 0.5, val: 0.1, test: 0.4}
   rollout_batch: 4096     # at most this many copies per simulator batch (batches are equal; each has its own stream)
   rollout_workers: 2      # processes that share a rollout's batches (1: all in this one); same data for any number
   stride: 1               # record every k-th step (the simulator still runs every step)
   # Cross-fitting (docs/verdicts.md#cross-fitting): K > 1 deals the trajectories into K folds
-  # (each label balanced per fold), scores each fold by discriminators trained on the others
-  # (early stopping on val / (train + val) of them; the splits above then only set that share)
-  # and tests on all n_traj out-of-fold scores. 1: the single split (the paper's setting).
-  # 3 decided every cell of the quick sweep at 2,000 trajectories (seed 0), where the single
-  # split left 4 of 5 symmetric cells inconclusive; it costs up to 3 trainings per cell. The
-  # default stays 1: at the experiments' sizes the single split decides already, and the
-  # 10-seed calibration found the GRU's pooled accuracy spreading 2.1x the binomial variance
-  # (docs/verdicts.md#cross-fitting), so cross-fitted p-values are approximate until the
-  # 20-seed run says otherwise. Use data.folds=3 for datasets of 1,000-5,000 trajectories.
-  folds: 1
+  # (each label balanced per fold) and scores fold k = 1..K-1 by discriminators trained on folds
+  # 0..k-1 alone (early stopping on val / (train + val) of them; the splits above then only set
+  # that share), testing on (K - 1)/K of the trajectories with laws that stay exact. 1: the
+  # single split (the paper's setting). auto: 3 below 5,000 trajectories, 1 from there on: at
+  # 2,000 the single split left 4 of the quick sweep's 5 symmetric cells inconclusive, at
+  # 10,000 it decides every cell, and 3 folds cost 2 trainings per cell where it costs one.
+  folds: auto
 
 # How held-out scores become a verdict (docs/verdicts.md). A cell is asymmetric if any of six
 # statistics (accuracy, AUC, tail count; of the GRU and of the trees) beats chance at alpha,

@@ -1,20 +1,29 @@
-"""Cross-fitted tests (``data.folds``): folds balanced per label, every trajectory scored once by
-a model that never saw it, and the pooled statistics exact (or conservative) under the null."""
+"""Cross-fitted tests (``data.folds``): folds balanced per label, chained (fold k scored by a
+model trained on folds before it alone), and the pooled statistics exact under the null."""
 
 from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from omegaconf import open_dict
 
-from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled, assign_folds, fold_split
+from symsweep.data.labelled import TEST, TRAIN, UNUSED, VAL, Labelled, assign_folds, fold_split
 from symsweep.data.trajectories import Trajectories
 from symsweep.stages.discriminate import FOLD_LOOK_SHARE, score_cell
 from symsweep.stages.scoring import fold_parts
-from symsweep.stages.spec import TestSpec, VerdictSpec
+from symsweep.stages.sensitivity import sensitivity_key
+from symsweep.stages.spec import (
+    AUTO_FOLDS,
+    CROSS_FIT_FOLDS,
+    SINGLE_SPLIT_FROM,
+    TestSpec,
+    VerdictSpec,
+    with_folds,
+)
 from symsweep.sweep.systems import resolve_cell
 from symsweep.util.errors import ConfigError
 from symsweep.verdicts.discriminator import DiscriminatorConfig
@@ -52,15 +61,38 @@ def test_one_fold_is_no_partition():
     assert not assign_folds(y, 1, np.random.default_rng(0)).any()
 
 
-def test_a_fold_split_tests_on_the_fold_and_stops_on_the_others():
-    y = _labels(np.random.default_rng(0), 600)
+def test_a_fold_split_tests_on_the_fold_trains_on_earlier_folds_and_leaves_later_ones_unused():
+    y = _labels(np.random.default_rng(0), 900)
     fold = assign_folds(y, 3, np.random.default_rng(1))
     split = fold_split(fold, y, 1, 1 / 6, np.random.default_rng(2))
     assert np.array_equal(split == TEST, fold == 1)
+    assert (split[fold == 2] == UNUSED).all()
     for label in (0, 1):
-        pool = (fold != 1) & (y == label)
+        pool = (fold == 0) & (y == label)
         assert (split[pool] == VAL).sum() == round(pool.sum() / 6)
-    assert ((split == TRAIN) | (split == VAL))[fold != 1].all()
+    assert ((split == TRAIN) | (split == VAL))[fold == 0].all()
+
+
+def test_the_pooled_count_of_a_memorising_learner_keeps_its_exact_law():
+    """A 1-nearest-neighbour learner on pure noise (the GRU's overfitting, taken to its end).
+    Trained on all other folds, its folds' counts covary through the shared neighbours and the
+    pooled p-value fires far above its level; chained, it stays exact."""
+    rng = np.random.default_rng(11)
+    n, K, reps, fired, fired_all = 120, 3, 1500, [], []
+    for _ in range(reps):
+        x, y = rng.normal(size=(n, 1)), _labels(rng, n)
+        fold = assign_folds(y, K, rng)
+        for chained, out in ((True, fired), (False, fired_all)):
+            scores, mask = np.zeros(n), fold > 0 if chained else np.ones(n, dtype=bool)
+            for k in (range(1, K) if chained else range(K)):
+                train = fold < k if chained else fold != k
+                test = np.flatnonzero(fold == k)
+                nearest = np.abs(x[test] - x[train].T).argmin(axis=1)
+                scores[test] = np.where(y[train][nearest] == 1, 1.0, -1.0)
+            out.append(pooled_accuracy_p(scores[mask], y[mask], fold[mask]) <= 0.05)
+    bound = 0.05 + 3 * math.sqrt(0.05 * 0.95 / reps)
+    assert np.mean(fired) <= bound, np.mean(fired)
+    assert np.mean(fired_all) > bound, np.mean(fired_all)  # the scheme this replaced
 
 
 @pytest.mark.parametrize("n, n1, predicted", [(6, 3, 2), (7, 3, 5), (8, 4, 0), (5, 2, 5)])
@@ -164,34 +196,43 @@ def _spec(folds: int, decisive: bool = True) -> TestSpec:
                     trees=TreesConfig(max_iter=30))
 
 
-def test_every_trajectory_is_scored_once_by_a_model_that_never_saw_it():
+def test_every_later_fold_is_scored_once_by_a_model_that_saw_only_earlier_folds():
     x, lengths, data = _cell_data(np.random.default_rng(0), 300, shift=0.0)
     result = score_cell(x, lengths, data, _spec(3, decisive=False))
-    assert result.folds_scored == 3 and len(result.fold_histories) == 3
-    assert all(d.result.n == 300 for d in result.discriminators)  # tested on all N, not on a split
+    assert result.folds_scored == 2 and len(result.fold_histories) == 2
+    assert all(d.result.n == 200 for d in result.discriminators)  # folds 1 and 2: (K - 1) N / K
     fold, parts = fold_parts(data, 3, 1 / 6, 3)
-    for k, part in enumerate(parts):
+    assert [k for k, _ in parts] == [1, 2]
+    for k, part in parts:
         assert np.array_equal(part.split == TEST, fold == k)
+        assert np.isin(part.split[fold < k], (TRAIN, VAL)).all() and (part.split[fold > k] == UNUSED).all()
     assert result.look_factor == 1.0
 
 
-def test_a_blatant_cell_is_decided_on_its_first_fold_and_pays_for_the_look():
+def test_a_blatant_cell_is_decided_on_its_first_scored_fold_and_pays_for_the_look():
     x, lengths, data = _cell_data(np.random.default_rng(1), 600, shift=3.0)
-    result = score_cell(x, lengths, data, _spec(3))
+    result = score_cell(x, lengths, data, _spec(4))
     assert result.folds_scored == 1
     assert result.look_factor == pytest.approx(2 / FOLD_LOOK_SHARE)
-    assert result.discriminators[0].result.n == 200
+    assert result.discriminators[0].result.n == 150
     assert result.p_asymmetry < 0.01
 
 
 def test_a_null_cell_runs_every_fold_and_its_pooled_p_pays_the_looks_share():
     x, lengths, data = _cell_data(np.random.default_rng(2), 300, shift=0.0)
     result = score_cell(x, lengths, data, _spec(3))
-    assert result.folds_scored == 3
+    assert result.folds_scored == 2
     assert result.look_factor == pytest.approx(1 / (1 - FOLD_LOOK_SHARE))
 
 
-@pytest.mark.parametrize("folds", ["0", "2.5", "true"])
+def test_two_folds_are_one_look_at_half_the_data():
+    x, lengths, data = _cell_data(np.random.default_rng(3), 300, shift=0.0)
+    result = score_cell(x, lengths, data, _spec(2))
+    assert result.folds_scored == 1 and result.look_factor == 1.0
+    assert result.discriminators[0].result.n == 150
+
+
+@pytest.mark.parametrize("folds", ["0", "2.5", "true", "automatic"])
 def test_a_bad_folds_setting_is_refused_before_any_work(tmp_path, folds):
     with pytest.raises(ConfigError, match="data.folds"):
         resolve_cell(compose_config(f"paths.data={tmp_path}", f"data.folds={folds}"))
@@ -205,3 +246,18 @@ def test_folds_one_keeps_the_single_split_cell_key(tmp_path):
     plain = resolve_cell(before)
     assert resolve_cell(compose_config(f"paths.data={tmp_path}", "data.folds=1")).key == plain.key
     assert resolve_cell(compose_config(f"paths.data={tmp_path}", "data.folds=3")).key != plain.key
+
+
+def test_auto_folds_cross_fit_small_datasets_and_split_large_ones(tmp_path):
+    spec = resolve_cell(compose_config(f"paths.data={tmp_path}", "data.folds=auto")).test
+    assert spec.folds == AUTO_FOLDS
+    assert with_folds(spec, 2000).folds == CROSS_FIT_FOLDS
+    assert with_folds(spec, SINGLE_SPLIT_FROM).folds == 1
+    assert with_folds(replace(spec, folds=5), 100).folds == 5  # a number is taken as given
+
+
+def test_the_planted_controls_key_names_the_fold_scheme(tmp_path):
+    """A control computed on one split must not be reused for another."""
+    spec = resolve_cell(compose_config(f"paths.data={tmp_path}", "data.folds=1"))
+    keys = {sensitivity_key(spec.sensitivity, replace(spec.test, folds=k), None) for k in (1, 3, AUTO_FOLDS)}
+    assert len(keys) == 3

@@ -15,8 +15,10 @@ from symsweep.data.trajectories import Trajectories
 from symsweep.util.errors import DataError
 from symsweep.util.seeding import rng_for
 
-#: Split ids, as stored in a labelled file's ``split`` column.
+#: Split ids, as stored in a labelled file's ``split`` column. ``UNUSED`` marks, within one
+#: fold's split of a chained cross-fit (:func:`fold_split`), the later folds its model may not see.
 TRAIN, VAL, TEST = 0, 1, 2
+UNUSED = 3
 SPLIT_NAMES = ("train", "validation", "test")
 
 
@@ -82,13 +84,21 @@ def assign_folds(label: np.ndarray, folds: int, rng: np.random.Generator) -> np.
 
 def fold_split(fold: np.ndarray, label: np.ndarray, held_out: int, val_fraction: float,
                rng: np.random.Generator) -> np.ndarray:
-    """Split ids for scoring fold ``held_out``: it is the test split, and the other folds are
-    train and validation, with ``val_fraction`` of each label's trajectories among them
-    (at least one, if any) carved out for early stopping."""
-    split = np.full(len(label), TRAIN, dtype=np.int8)
+    """Split ids for scoring fold ``held_out`` in a chained cross-fit: it is the test split,
+    the folds before it are train and validation (``val_fraction`` of each label's
+    trajectories among them, at least one if any, carved out for early stopping), and the
+    folds after it are ``UNUSED``.
+
+    Why chained, not "train on all the others": a model that saw a later fold ties that
+    fold's labels to this fold's scores, and the pooled count then spreads wider than its
+    exact law (measured: 2.1 times the binomial variance for the GRU). A model that sees only
+    earlier folds leaves this fold's labels uniform given everything scored before, so the
+    folds' exact laws multiply (:mod:`symsweep.verdicts.two_sample`)."""
+    split = np.full(len(label), UNUSED, dtype=np.int8)
+    split[fold < held_out] = TRAIN
     split[fold == held_out] = TEST
     for y in np.unique(label):
-        pool = rng.permutation(np.flatnonzero((fold != held_out) & (label == y)))
+        pool = rng.permutation(np.flatnonzero((fold < held_out) & (label == y)))
         n_val = min(len(pool) - 1, max(1, int(round(val_fraction * len(pool))))) if len(pool) > 1 else 0
         split[pool[:n_val]] = VAL
     return split

@@ -12,10 +12,12 @@ Two tests run on the same splits:
   together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
   start position under a translation) is easily lost among many unrelated features.
 
-With ``data.folds`` = K > 1 both tests cross-fit: the trajectories are dealt into K folds
-(each label's count balanced per fold), each fold is scored by models trained on the other
-folds (early stopping on a validation share carved from them), and every statistic is taken
-on all N out-of-fold scores (:mod:`symsweep.verdicts.two_sample`, within folds and pooled).
+With ``data.folds`` = K > 1 both tests cross-fit, chained: the trajectories are dealt into K
+folds (each label's count balanced per fold), fold k (k >= 1) is scored by models trained on
+folds 0..k-1 alone (early stopping on a validation share carved from them), and every
+statistic is taken on the (K - 1) N / K scored trajectories, within folds and pooled
+(:mod:`symsweep.verdicts.two_sample`). Only a model that never saw a later fold keeps the
+pooled laws exact (:func:`symsweep.data.labelled.fold_split` says why).
 
 When the control fires, the sweep re-runs the cell (:mod:`symsweep.sweep.cell`): interventionally
 where the env restarts from states (:mod:`symsweep.stages.intervene`), else on matched starts
@@ -50,7 +52,7 @@ from symsweep.stages.scoring import (
     pooled_accuracy_test,
     trees_scores,
 )
-from symsweep.stages.spec import OBSERVATIONAL, TestSpec, VerdictSpec
+from symsweep.stages.spec import OBSERVATIONAL, TestSpec, VerdictSpec, with_folds
 from symsweep.util.seeding import arrays_hash, derive_seed
 from symsweep.verdicts.discriminator import RUNTIME_ONLY, DiscriminatorConfig, History
 from symsweep.verdicts.inputs import feature_groups, padded_features
@@ -68,9 +70,9 @@ from symsweep.verdicts.two_sample import bonferroni_min
 
 log = logging.getLogger(__name__)
 
-#: Cross-fitted with decisive stopping on, the share of alpha the looks after each fold but the
-#: last may spend (Bonferroni over those K - 1 looks); the pooled test keeps the rest. A cell
-#: decided on one fold's scores stops there and skips the remaining trainings.
+#: Cross-fitted with decisive stopping on, the share of alpha the looks after each scored fold
+#: but the last may spend (Bonferroni over those K - 2 looks); the final test keeps the rest.
+#: A cell decided on the folds scored so far stops there and skips the remaining trainings.
 FOLD_LOOK_SHARE = 0.1
 
 
@@ -109,13 +111,15 @@ class CellResult:
     #: modes both classes start from g applied to the starts, so a start that differs is the
     #: simulator refusing to take ``g s0`` as given: a property of the dynamics, not a confound
     mode: str = OBSERVATIONAL
-    #: cross-fitted: every fold's GRU history (``history`` is the first), and how many folds
-    #: were scored (fewer than ``folds`` when a look after a fold decided the cell)
+    #: cross-fitted: every scored fold's GRU history (``history`` is the last), and how many
+    #: folds were scored (at most ``folds`` - 1, fewer when a look decided the cell)
     fold_histories: tuple[History, ...] = ()
     folds: int = 1
     folds_scored: int = 1
     #: the Bonferroni factor of the look the statistics come from (cross-fitted looks, above)
     look_factor: float = 1.0
+    #: the sizes this cell was planned to be tested at (``data.max_traj``): Bonferroni over them
+    planned_looks: int = 1
     n_traj: int = 0  # trajectories in the dataset the cell was decided on (train, validation and test)
 
     @property
@@ -126,7 +130,7 @@ class CellResult:
     def p_asymmetry(self) -> float:
         """Some statistic of some discriminator beat chance (Bonferroni over all of them, and
         over the cross-fitted looks)."""
-        return min(1.0, bonferroni_min(list(self.p_values.values())) * self.look_factor)
+        return min(1.0, bonferroni_min(list(self.p_values.values())) * self.look_factor * self.planned_looks)
 
     @property
     def learned(self) -> bool:
@@ -139,8 +143,9 @@ class CellResult:
     @property
     def p_equivalence(self) -> float:
         """Every discriminator's accuracy lies inside the margin (an intersection-union test:
-        the largest of their equivalence p-values, with no correction needed)."""
-        return max(d.p_equivalence for d in self.discriminators)
+        the largest of their equivalence p-values, with no correction needed), times the
+        planned looks."""
+        return min(1.0, max(d.p_equivalence for d in self.discriminators) * self.planned_looks)
 
     @property
     def verdict(self) -> str:
@@ -156,17 +161,18 @@ def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: Di
                     folds: int = 1, fold_val: float = 1 / 6, fold_seed: int | None = None) -> tuple[TestResult, History]:
     """The GRU's accuracy test alone (what the initial-state control runs), cross-fitted
     when ``folds`` > 1 on the folds of ``fold_seed`` (default ``seed``); the history is then
-    the first fold's."""
+    the last fold's."""
     if folds <= 1:
         logits, hist = gru_scores(x, lengths, data, disc, seed, on_epoch)
         return accuracy_test(logits, data.label[data.split == TEST], verdict), hist
     fold, parts = fold_parts(data, folds, fold_val, seed if fold_seed is None else fold_seed)
     scores, hists = np.zeros(len(data.label)), []
-    for k, part in enumerate(parts):
+    for k, part in parts:
         logits, hist = gru_scores(x, lengths, part, disc, derive_seed(seed, "fold", str(k)), on_epoch)
         scores[fold == k] = logits
         hists.append(hist)
-    return pooled_accuracy_test(scores, data.label, fold, verdict), hists[0]
+    scored = fold > 0
+    return pooled_accuracy_test(scores[scored], data.label[scored], fold[scored], verdict), hists[-1]
 
 
 def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
@@ -187,33 +193,33 @@ def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpe
 
 def crossfit_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
                   on_epoch: EpochCallback | None = None) -> CellResult:
-    """:func:`score_cell` cross-fitted over ``spec.folds`` folds.
+    """:func:`score_cell` cross-fitted, chained, over ``spec.folds`` folds.
 
-    With decisive stopping on, each fold but the last is one look: its own scores, its six
-    statistics, at level ``FOLD_LOOK_SHARE * alpha / (K - 1)``. A look that decides stops
-    the cell there; otherwise the pooled test of all N scores decides, its p-value divided
-    by the share left to it. Every look's p-value is exact on its fold alone (a model never
-    saw the fold it scores), so the chance that any look fires under the null stays at alpha.
+    With decisive stopping on, each scored fold but the last ends one look: the statistics of
+    every fold scored so far, at level ``FOLD_LOOK_SHARE * alpha / (K - 2)``. A look that
+    decides stops the cell there; otherwise the test of all scored folds decides, its p-value
+    divided by the share left to it. Every look's law is exact (each fold's labels are uniform
+    given all that was scored before it), so the chance that any look fires under the null
+    stays at alpha.
     """
     K = spec.folds
     fold, parts = fold_parts(data, K, spec.fold_val, spec.seed)
     n = len(data.label)
     gru, trees, scored, hists = np.zeros(n), np.zeros(n), np.zeros(n, dtype=bool), []
-    looks = bool(spec.discriminator.decisive)
+    looks = bool(spec.discriminator.decisive) and K > 2
 
-    def outcomes(mask: np.ndarray, folds: np.ndarray | None) -> tuple[Discriminated, ...]:
-        found = [outcome("gru", gru[mask], data.label[mask], spec.verdict, spec.seed, folds)]
+    def outcomes(mask: np.ndarray) -> tuple[Discriminated, ...]:
+        found = [outcome("gru", gru[mask], data.label[mask], spec.verdict, spec.seed, fold[mask])]
         if spec.trees.enabled:
-            found.append(outcome("trees", trees[mask], data.label[mask], spec.verdict, spec.seed, folds))
+            found.append(outcome("trees", trees[mask], data.label[mask], spec.verdict, spec.seed, fold[mask]))
         return tuple(found)
 
-    def result(found: tuple[Discriminated, ...], factor: float) -> CellResult:
-        part = parts[0]
-        return CellResult(test=found[0].result, history=hists[0], init=None, n_train=part.count(TRAIN),
+    def result(found: tuple[Discriminated, ...], factor: float, part: Labelled) -> CellResult:
+        return CellResult(test=found[0].result, history=hists[-1], init=None, n_train=part.count(TRAIN),
                           n_val=part.count(VAL), discriminators=found, rule=spec.verdict, fold_histories=tuple(hists),
                           folds=K, folds_scored=len(hists), look_factor=factor, n_traj=n)
 
-    for k, part in enumerate(parts):
+    for k, part in parts:
         test = fold == k
         logits, hist = gru_scores(x, lengths, part, spec.discriminator, derive_seed(spec.seed, "train", str(k)),
                                   on_epoch)
@@ -222,12 +228,12 @@ def crossfit_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: Test
         if spec.trees.enabled:
             trees[test] = trees_scores(x, lengths, part, spec.trees, derive_seed(spec.seed, "trees", str(k)))
         if looks and k < K - 1:
-            decided = result(outcomes(test, None), (K - 1) / FOLD_LOOK_SHARE)
+            decided = result(outcomes(scored), (K - 2) / FOLD_LOOK_SHARE, part)
             if decided.p_asymmetry < spec.verdict.alpha:
                 log.info("cross-fit: fold %d of %d decided the cell (p=%.2g); the rest are not trained",
-                         k + 1, K, decided.p_asymmetry)
+                         k, K - 1, decided.p_asymmetry)
                 return decided
-    return result(outcomes(scored, fold[scored]), 1.0 / (1.0 - FOLD_LOOK_SHARE) if looks else 1.0)
+    return result(outcomes(scored), 1.0 / (1.0 - FOLD_LOOK_SHARE) if looks else 1.0, parts[-1][1])
 
 
 def run_tests(
@@ -237,9 +243,10 @@ def run_tests(
     on_epoch: EpochCallback | None = None,
 ) -> CellResult:
     """The trajectory test and (if enabled) the initial-state control on one labelled dataset."""
+    spec = with_folds(spec, len(data.label))
     x, lengths = padded_features(data.trajs, schema)
     result = score_cell(x, lengths, data, spec, on_epoch)
-    result.mode = spec.mode
+    result.mode, result.planned_looks = spec.mode, spec.looks
     if spec.initial_state:
         result.init, result.init_field = cached_initial_state_control(x, lengths, data, schema, spec)
     return result
@@ -250,7 +257,7 @@ def control_key(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Sche
     trajectories have one, the labels and splits, the fed fields and the settings (less those
     that change only where and how fast it trains)."""
     disc = {k: v for k, v in asdict(spec.discriminator).items() if k not in RUNTIME_ONLY}
-    folds = {"folds": spec.folds, "fold_val": spec.fold_val} if spec.folds > 1 else {}  # folds=1: keys as before
+    folds = {"folds": spec.folds, "fold_val": spec.fold_val, "crossfit": "chained"} if spec.folds > 1 else {}  # folds=1: keys as before
     return arrays_hash([x[:, :1], np.minimum(lengths, 1), data.label, data.split],
                        {"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
                         "seed": spec.seed, **folds}, length=16)

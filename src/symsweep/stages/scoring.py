@@ -120,11 +120,13 @@ def outcome(name: str, scores: np.ndarray, labels: np.ndarray, rule: VerdictSpec
     return Discriminated(name, result, stats, equivalence_p(result.correct, result.n, rule.margin))
 
 
-def fold_parts(data: Labelled, folds: int, fold_val: float, seed: int) -> tuple[np.ndarray, list[Labelled]]:
-    """Each trajectory's fold, and for each fold the labelled data split to score it: that
-    fold as the test split, the others as train and validation. The folds depend only on the
-    seed and the labels, so the trajectory test, its controls and every cell agree on them."""
+def fold_parts(data: Labelled, folds: int, fold_val: float, seed: int) -> tuple[np.ndarray, list[tuple[int, Labelled]]]:
+    """Each trajectory's fold, and for each scored fold k = 1..K-1 the labelled data split to
+    score it: fold k as the test split, folds 0..k-1 as train and validation, the rest unused
+    (:func:`symsweep.data.labelled.fold_split`). Fold 0 only trains. The folds depend only on
+    the seed and the labels, so the trajectory test, its controls and every cell agree on them."""
     fold = assign_folds(data.label, folds, rng_for(seed, "folds"))
-    parts = [Labelled(data.trajs, data.label, fold_split(fold, data.label, k, fold_val, rng_for(seed, "folds", str(k))))
-             for k in range(folds)]
+    parts = [(k, Labelled(data.trajs, data.label, fold_split(fold, data.label, k, fold_val,
+                                                            rng_for(seed, "folds", str(k)))))
+             for k in range(1, folds)]
     return fold, parts

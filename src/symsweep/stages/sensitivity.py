@@ -30,7 +30,7 @@ from symsweep.data.cache import cached_json
 from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.schema.fields import Schema
 from symsweep.stages.discriminate import Sensitivity, score_cell
-from symsweep.stages.spec import SensitivitySpec, TestSpec
+from symsweep.stages.spec import SensitivitySpec, TestSpec, with_folds
 from symsweep.stages.transform import ensure_labelled, read_labelled
 from symsweep.util.seeding import content_hash, rng_for
 from symsweep.verdicts.discriminator import RUNTIME_ONLY
@@ -62,6 +62,7 @@ def plant(x: np.ndarray, lengths: np.ndarray, data: Labelled, rarity: float, fea
 
 def planted_control(data: Labelled, schema: Schema, test: TestSpec, sens: SensitivitySpec) -> Sensitivity:
     """Run the cell's test on ``data`` (an identity labelling) with violations planted."""
+    test = with_folds(test, len(data.label))
     x, lengths = padded_features(data.trajs, schema)
     names = feature_names(schema)
     mask = np.arange(x.shape[1])[None, :] < lengths[:, None]
@@ -101,7 +102,9 @@ def sensitivity_key(sens: SensitivitySpec, test: TestSpec, counts: dict[str, int
     trees = {k: v for k, v in asdict(test.trees).items() if k != "num_threads"}
     return content_hash({"labels": sens.labels.key, "discriminator": disc, "trees": trees,
                          "verdict": asdict(test.verdict), "seed": test.seed, "rarities": sorted(sens.rarities),
-                         "excursion": EXCURSION, "counts": counts})
+                         "excursion": EXCURSION, "counts": counts}
+                        # folds=1 keeps the keys of single-split controls as they were
+                        | ({"folds": test.folds, "crossfit": "chained"} if test.folds != 1 else {}))
 
 
 def ensure_sensitivity(sens: SensitivitySpec, test: TestSpec, rollout_file: Path, rollout_key: str,

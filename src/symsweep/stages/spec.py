@@ -13,7 +13,7 @@ over a plain config, so it pickles by reference and every worker process builds 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -159,11 +159,15 @@ class TestSpec:
     trees: TreesConfig = field(default_factory=TreesConfig)  # the second discriminator
     #: where initial-state controls are cached by content (stages/discriminate); None: not cached
     control_cache: Path | None = None
-    #: cross-fitting (``data.folds``): 1 is the single split; K > 1 scores every trajectory by
-    #: a model trained on the other K - 1 folds (stages/crossfit)
+    #: cross-fitting (``data.folds``): 1 is the single split; K > 1 scores folds 1..K-1, each by
+    #: a model trained on the folds before it (stages/discriminate); ``AUTO_FOLDS`` (0): chosen
+    #: by the dataset's size (:func:`with_folds`)
     folds: int = 1
     #: the share of each fold's training folds carved out for early stopping (val / (train + val))
     fold_val: float = 1 / 6
+    #: how many sizes the cell may be tested at (``data.max_traj``: sweep/looks): every p-value
+    #: is multiplied by it (Bonferroni over the planned looks)
+    looks: int = 1
 
 
 @dataclass(frozen=True)
@@ -190,6 +194,9 @@ class CellSpec:
     intervened_key: str = ""
     params: dict[str, Any] = field(default_factory=dict)  # what the cell's MLflow run records
     config_yaml: str = ""  # the resolved config, stored with the run
+    #: the same cell at each larger planned size (``data.max_traj``), tested in turn while it
+    #: stays inconclusive or underpowered (sweep/looks); empty for datasets, which stay as given
+    looks: tuple[CellSpec, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -228,3 +235,21 @@ class TrainSpec:
     out: Path  # the policy's .zip
     key: str  # a hash of the recipe and the simulator: an unchanged recipe is not retrained
     canonical: Path | None = None  # a group file: train in its canonical frame (docs/canonical.md)
+
+
+#: ``data.folds: auto``, as a TestSpec holds it until the dataset's size is known.
+AUTO_FOLDS = 0
+#: What ``auto`` picks: chained 3-fold cross-fitting below ``SINGLE_SPLIT_FROM`` trajectories,
+#: the single split from there on. Cross-fitting tests on 2/3 of the trajectories where the
+#: single split tests on 2/5, at twice the trainings; at 10,000 the single split already decides
+#: every cell of the quick and pusher sweeps, while at 2,000 it left 4 of the quick sweep's 5
+#: symmetric cells inconclusive (docs/verdicts.md#cross-fitting).
+CROSS_FIT_FOLDS = 3
+SINGLE_SPLIT_FROM = 5000
+
+
+def with_folds(spec: TestSpec, n_traj: int) -> TestSpec:
+    """``spec`` with ``data.folds: auto`` resolved for a dataset of ``n_traj`` trajectories."""
+    if spec.folds != AUTO_FOLDS:
+        return spec
+    return replace(spec, folds=CROSS_FIT_FOLDS if n_traj < SINGLE_SPLIT_FROM else 1)

@@ -43,7 +43,7 @@ from symsweep.tracking.runs import (
 )
 from symsweep.util.errors import DataError
 from symsweep.util.progress import progress_bar
-from symsweep.verdicts.rule import CONFOUNDED
+from symsweep.verdicts.rule import CONFOUNDED, INCONCLUSIVE, UNDERPOWERED
 
 log = logging.getLogger(__name__)
 
@@ -163,6 +163,21 @@ def _labelled(spec: CellSpec) -> tuple[Labelled, Inputs]:
     return data, inputs
 
 
+def _tested(spec: CellSpec, data: Labelled, inputs: Inputs, variant: str, test: TestSpec,
+            transform_name: str) -> CellResult:
+    """The tests on ``data`` and the planted control of its source (its verdict needs both)."""
+    with progress_bar() as bar:
+        # Counted in gradient steps: training may stop early, after its min_steps floor.
+        task = bar.add_task(f"train {transform_name}", total=test.discriminator.max_steps)
+        result = run_tests(data, spec.labels.schema, test, on_epoch=lambda step, *_: bar.update(task, completed=step))
+    # The power this cell's "symmetric" would need: shared by every cell of this source (a
+    # matched cell's data is smaller, so it gets its own, at its sizes; an intervened one keeps
+    # every trajectory of the cell).
+    result.sensitivity = ensure_sensitivity(spec.sensitivity, spec.test, inputs["rollout"][0], spec.source.key,
+                                            like=data if variant == MATCHED else None)
+    return result
+
+
 def _finished(where: Where, key: str, name: str) -> CellSummary | None:
     """A summary if this cell already finished here (skip) or in an earlier sweep (reuse)."""
     tracker, parent_id = where.tracker, where.parent_id
@@ -199,23 +214,25 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
                  FRAME: frame_tag(spec.labels.schema.frame)})
     shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed, mode)
     with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
+        result = _tested(spec, data, inputs, variant, test, transform_name)
+        # A raw cell left undecided is tested again on more trajectories (data.max_traj, sweep/looks).
+        planned, looked = spec, False
+        for look in spec.looks if variant == "" else ():
+            if result.verdict not in (INCONCLUSIVE, UNDERPOWERED):
+                break
+            log.info("%s: %s at %d trajectories; rolling out %d", name, result.verdict, data.trajs.n_traj,
+                     look.source.n_traj)
+            spec, (data, inputs), looked = look, _labelled(look), True
+            result = _tested(spec, data, inputs, variant, spec.test, transform_name)
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,
-                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **spec.params, "test.mode": test.mode,
+                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **planned.params, "test.mode": test.mode,
                         **(extra_params or {})},
                # interventional modes: how the transformed starts fared (stages/intervene)
-               metrics=dict(data.trajs.meta.get("starts") or {}))
+               metrics=dict(data.trajs.meta.get("starts") or {}) | {"planned_looks": spec.test.looks},
+               # the data the verdict was decided on, when a larger look decided it
+               tags={DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]} if looked else None)
         run.log_datasets(inputs)
-        with progress_bar() as bar:
-            # Counted in gradient steps: training may stop early, after its min_steps floor.
-            task = bar.add_task(f"train {transform_name}", total=test.discriminator.max_steps)
-            result = run_tests(data, spec.labels.schema, test,
-                               on_epoch=lambda step, *_: bar.update(task, completed=step))
-        # The power this cell's "symmetric" would need: shared by every cell of this source
-        # (a matched cell's data is smaller, so it gets its own, at its sizes; an intervened one
-        # keeps every trajectory of the cell).
-        result.sensitivity = ensure_sensitivity(spec.sensitivity, spec.test, inputs["rollout"][0], spec.source.key,
-                                                like=data if variant == MATCHED else None)
-        run.log_result(result, name, spec.config_yaml)
+        run.log_result(result, name, planned.config_yaml)
     t, i = result.test, result.init
     init_txt = f", initial states {i.accuracy:.1%} on {result.init_field} ({i.verdict})" if i is not None else ""
     trees = next((d.result.accuracy for d in result.discriminators if d.name == "trees"), None)

@@ -27,6 +27,7 @@ from symsweep.schema.parse import parse_schema
 from symsweep.schema.transforms import Transform, parse_transform
 from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.spec import (
+    AUTO_FOLDS,
     INTERVENTIONAL,
     MODES,
     OBSERVATIONAL,
@@ -44,6 +45,7 @@ from symsweep.stages.spec import (
 )
 from symsweep.stages.transform import labelled_key
 from symsweep.sweep.inputs import dataset_files, input_fingerprint
+from symsweep.sweep.looks import with_looks
 from symsweep.sweep.minari_source import check_minari, is_minari, resolve_minari
 from symsweep.sweep.restartable import can_restart, check_restartable
 from symsweep.tracking.answers import INTERVENED_KEY, MATCHED_KEY
@@ -242,9 +244,11 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "policy": plain(cfg.policy),
         "transform": cfg.transform.spec,
         "discriminator": {k: v for k, v in plain(cfg.discriminator).items() if k not in RUNTIME_ONLY},
-        # Same data for any rollout_workers; folds=1 leaves the keys of single-split cells as they were.
+        # Same data for any rollout_workers; folds=1 leaves the keys of single-split cells as they
+        # were, and any other setting names the chained scheme (cells cross-fitted the old way differ).
         "data": {k: v for k, v in plain(cfg.data).items()
-                 if k != "rollout_workers" and not (k == "folds" and int(v) == 1)},
+                 if k != "rollout_workers" and not (k == "folds" and v == 1) and not (k == "max_traj" and v is None)}
+        | ({"crossfit": "chained"} if cfg.data.get("folds", 1) != 1 else {}),
         "verdict": plain(cfg.verdict),
         "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},
         "sensitivity": plain(cfg.sensitivity),
@@ -324,10 +328,12 @@ def resolve_labels(cfg: DictConfig, source: Source, schema: Schema, transform: T
 
 
 def resolve_folds(cfg: DictConfig) -> tuple[int, float]:
-    """``data.folds`` and the validation share carved from each fold's training folds."""
+    """``data.folds`` (``AUTO_FOLDS`` for ``auto``) and each fold's validation share."""
     folds = cfg.data.get("folds", 1)
-    if isinstance(folds, bool) or not isinstance(folds, int) or folds < 1:
-        raise ConfigError(f"data.folds must be a whole number >= 1 (1: the single split), got {folds!r}")
+    if folds == "auto":
+        folds = AUTO_FOLDS
+    elif isinstance(folds, bool) or not isinstance(folds, int) or folds < 1:
+        raise ConfigError(f"data.folds must be `auto` or a whole number >= 1 (1: the single split), got {folds!r}")
     splits = cfg.data.splits
     return folds, float(splits.val) / (float(splits.train) + float(splits.val))
 
@@ -359,7 +365,11 @@ def resolve_sensitivity(cfg: DictConfig, source: Source, schema: Schema) -> Sens
 
 
 def resolve_cell(cfg: DictConfig) -> CellSpec:
-    """One cell's config as the typed spec its stages run on (validating it first)."""
+    """One cell's config as the typed spec its stages run on (validated), with its planned looks."""
+    return with_looks(cfg, _resolve_one(cfg), _resolve_one)
+
+
+def _resolve_one(cfg: DictConfig) -> CellSpec:
     schema, transform = validate(cfg)
     inputs = input_fingerprint(cfg)  # hashed once: every key below covers the same files
     source = resolve_source(cfg, inputs)

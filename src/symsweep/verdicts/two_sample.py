@@ -16,14 +16,23 @@ exchangeable", which is what a symmetry means for the test split:
 Ties in the scores (the trees give few distinct values) are broken at random from the cell's
 seed; a tie-break independent of the labels keeps both tests exact.
 
-**Cross-fitted scores** (``data.folds`` > 1) come from K models, one per fold, on scales of
-their own, and each fold holds a fixed count of each label. So every statistic is taken
+**Cross-fitted scores** (``data.folds`` > 1) come from one model per scored fold, on scales
+of their own, and each fold holds a fixed count of each label. So every statistic is taken
 within folds and summed: the rank sums of the folds (a stratified Mann-Whitney test), the tail
-counts of each fold's own top scores, and the correct counts. Given a fold's scores, its label
-arrangement is uniform, so each fold's count is exactly hypergeometric (the accuracy's too:
-:func:`fold_correct_pmf`), and the pooled null is their convolution. The one assumption is
-that the folds' label arrangements stay independent given all the scores, which the shared
-training data can break; ``benchmarks/calibration.py`` measures whether it does.
+counts of each fold's own top scores, and the correct counts. The folds are chained: fold k's
+model trained on folds 0..k-1 alone. Under the null a fold's labels are then uniform given its
+scores *and everything scored before it*, so each fold's count is exactly hypergeometric given
+the past (the accuracy's too: :func:`fold_correct_pmf`), and the pooled null is exactly the
+convolution of those laws, whatever the models learnt. (Training each fold's model on all the
+other folds breaks that: the counts then covary, and the GRU's pooled accuracy was measured
+spreading 2.1 times the binomial variance over 10 null seeds.)
+
+For "symmetric" the pooled count is read as binomial at 0.5 + margin (:func:`equivalence_p`).
+Given the past, fold k's count is a sum of independent Bernoulli trials whose mean a_k the
+earlier folds fixed; the summed conditional variance is at most N a(1 - a) for the mean
+accuracy a (concavity), which is at most the binomial's at 0.5 + margin whenever a lies above
+it. That is the single split's own approximation (a Poisson-binomial read as binomial); the
+planted control and the calibration in ``benchmarks/calibration.py`` check it in use.
 """
 
 from __future__ import annotations
