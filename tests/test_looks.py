@@ -9,7 +9,7 @@ import pytest
 from symsweep.stages.discriminate import CellResult
 from symsweep.stages.scoring import outcome
 from symsweep.stages.spec import VerdictSpec
-from symsweep.sweep.looks import planned_sizes
+from symsweep.sweep.looks import planned_sizes, shares
 from symsweep.sweep.systems import resolve_cell
 from symsweep.util.errors import ConfigError
 from symsweep.verdicts.discriminator import History
@@ -21,9 +21,15 @@ from tests.helpers.config import compose_config
                                             (2000, 5000, [2000, 4000, 5000]), (2000, 3000, [2000, 3000])])
 def test_sizes_double_up_to_the_most(n, most, sizes):
     assert planned_sizes(n, most) == sizes
+    assert sum(shares(len(sizes))) == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize("most", [1000, 2.5, True, "many"])
+def test_auto_is_two_doublings_and_the_first_size_spends_half_the_level():
+    assert planned_sizes(2000, "auto") == [2000, 4000, 8000]
+    assert shares(3) == [0.5, 0.25, 0.25] and shares(1) == [1.0]
+
+
+@pytest.mark.parametrize("most", [1000, 2.5, True, "many", "Auto"])
 def test_a_bad_max_traj_is_refused_naming_the_field(most):
     with pytest.raises(ConfigError, match="data.max_traj"):
         planned_sizes(2000, most)
@@ -32,28 +38,34 @@ def test_a_bad_max_traj_is_refused_naming_the_field(most):
 def test_every_look_is_the_same_cell_at_a_larger_size_and_knows_how_many_there_are(tmp_path):
     spec = resolve_cell(compose_config(f"paths.data={tmp_path}", "data.n_traj=1000", "data.max_traj=4000"))
     assert [look.source.n_traj for look in spec.looks] == [2000, 4000]
-    assert spec.test.looks == 3 and all(look.test.looks == 3 and not look.looks for look in spec.looks)
+    assert spec.test.look_share == 0.5 and [look.test.look_share for look in spec.looks] == [0.25, 0.25]
+    assert not any(look.looks for look in spec.looks)
     assert len({spec.key} | {look.source.key for look in spec.looks}) == 3  # its own rollout at each size
     plain = resolve_cell(compose_config(f"paths.data={tmp_path}", "data.n_traj=1000"))
-    assert plain.test.looks == 1 and not plain.looks and plain.key != spec.key
+    assert plain.test.look_share == 1.0 and not plain.looks and plain.key != spec.key
 
 
-def test_a_dataset_stays_as_given(tmp_path):
-    cfg = compose_config("env=parquet", "policy=recorded", f"env.path={tmp_path}/x.parquet", "data.max_traj=9000",
+@pytest.mark.parametrize("most, refused", [("9000", True), ("auto", False)])
+def test_a_dataset_stays_as_given(tmp_path, most, refused):
+    cfg = compose_config("env=parquet", "policy=recorded", f"env.path={tmp_path}/x.parquet", f"data.max_traj={most}",
                          "env.schema={frame: {dim: 2d, axes: [x, y]}, fields: {p: {kind: point, columns: [x, y]}}}")
     (tmp_path / "x.parquet").write_bytes(b"")
-    with pytest.raises(ConfigError, match="data.max_traj"):
-        resolve_cell(cfg)
+    if refused:
+        with pytest.raises(ConfigError, match="data.max_traj"):
+            resolve_cell(cfg)
+    else:
+        spec = resolve_cell(cfg)
+        assert not spec.looks and spec.test.look_share == 1.0
 
 
-def test_every_p_value_pays_for_the_planned_looks():
+def test_every_p_value_pays_for_its_share_of_the_level():
     rng = np.random.default_rng(0)
     labels = np.repeat([0, 1], 200)
     found = (outcome("gru", rng.normal(size=400) + 0.25 * labels, labels, VerdictSpec(), 0),)
     one, three = (CellResult(test=found[0].result, history=History(), init=None, n_train=1, n_val=1,
-                             discriminators=found, planned_looks=k) for k in (1, 3))
-    assert 0 < one.p_asymmetry < 0.3 and three.p_asymmetry == pytest.approx(3 * one.p_asymmetry)
-    assert 0 < one.p_equivalence < 0.3 and three.p_equivalence == pytest.approx(3 * one.p_equivalence)
+                             discriminators=found, look_share=w) for w in (1.0, 0.25))
+    assert 0 < one.p_asymmetry < 0.2 and three.p_asymmetry == pytest.approx(4 * one.p_asymmetry)
+    assert 0 < one.p_equivalence < 0.2 and three.p_equivalence == pytest.approx(4 * one.p_equivalence)
 
 
 @pytest.mark.slow

@@ -19,6 +19,7 @@ data:
   # read 51.2%, trees 51.9, inconclusive, at 5,000), and at 4,000 about one in 400. The
   # discriminators' budgets are in steps, so only the rollouts cost more.
   n_traj: 10000
+  max_traj: auto          # an undecided cell is rolled out again at 2x and 4x (docs/verdicts.md#more-trajectories)
 
 hydra:
   sweeper:

@@ -13,6 +13,7 @@ data:
   # worst adjusted equivalence p of the sweep went from 6e-3 to 8e-7. The training budget is
   # counted in steps, so the sweep took the same time (3 min 11 s against 3 min 13 s, side by side).
   n_traj: 10000
+  max_traj: auto          # an undecided cell is rolled out again at 2x and 4x (docs/verdicts.md#more-trajectories)
 
 hydra:
   sweeper:

@@ -11,6 +11,7 @@ defaults:
 experiment_name: uav_wind
 data:
   n_traj: 5000
+  max_traj: auto          # an undecided cell is rolled out again at 2x and 4x (docs/verdicts.md#more-trajectories)
   stride: 10              # the vehicle is simulated at 10 Hz and recorded at 1 Hz
 
 hydra:

@@ -118,8 +118,8 @@ class CellResult:
     folds_scored: int = 1
     #: the Bonferroni factor of the look the statistics come from (cross-fitted looks, above)
     look_factor: float = 1.0
-    #: the sizes this cell was planned to be tested at (``data.max_traj``): Bonferroni over them
-    planned_looks: int = 1
+    #: the share of the level spent at this size of a cell planned at several (``data.max_traj``)
+    look_share: float = 1.0
     n_traj: int = 0  # trajectories in the dataset the cell was decided on (train, validation and test)
 
     @property
@@ -130,7 +130,7 @@ class CellResult:
     def p_asymmetry(self) -> float:
         """Some statistic of some discriminator beat chance (Bonferroni over all of them, and
         over the cross-fitted looks)."""
-        return min(1.0, bonferroni_min(list(self.p_values.values())) * self.look_factor * self.planned_looks)
+        return min(1.0, bonferroni_min(list(self.p_values.values())) * self.look_factor / self.look_share)
 
     @property
     def learned(self) -> bool:
@@ -144,8 +144,8 @@ class CellResult:
     def p_equivalence(self) -> float:
         """Every discriminator's accuracy lies inside the margin (an intersection-union test:
         the largest of their equivalence p-values, with no correction needed), times the
-        planned looks."""
-        return min(1.0, max(d.p_equivalence for d in self.discriminators) * self.planned_looks)
+        share of the level its size may spend."""
+        return min(1.0, max(d.p_equivalence for d in self.discriminators) / self.look_share)
 
     @property
     def verdict(self) -> str:
@@ -246,7 +246,7 @@ def run_tests(
     spec = with_folds(spec, len(data.label))
     x, lengths = padded_features(data.trajs, schema)
     result = score_cell(x, lengths, data, spec, on_epoch)
-    result.mode, result.planned_looks = spec.mode, spec.looks
+    result.mode, result.look_share = spec.mode, spec.look_share
     if spec.initial_state:
         result.init, result.init_field = cached_initial_state_control(x, lengths, data, schema, spec)
     return result

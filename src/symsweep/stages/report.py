@@ -159,7 +159,7 @@ def _pooled(cell: tuple[str, str, str], ok: list, rule: VerdictSpec, mode: str =
     if trees_correct is not None:
         p_equiv.append(equivalence_p(trees_correct, n, rule.margin))
     # A cell planned at several sizes (data.max_traj) pays for its looks, as its own p-values did.
-    p_equiv = [min(1.0, p * max(x.get("planned_looks", 1.0) for x in m)) for p in p_equiv]
+    p_equiv = [min(1.0, p / min(x.get("look_share", 1.0) for x in m)) for p in p_equiv]
     required = [x.get("planted_required", math.nan) for x in m]
     detected = [x.get("planted_rarity", math.nan) for x in m]
     planted = max(detected) if all(math.isfinite(d) for d in detected) else math.nan

@@ -165,9 +165,9 @@ class TestSpec:
     folds: int = 1
     #: the share of each fold's training folds carved out for early stopping (val / (train + val))
     fold_val: float = 1 / 6
-    #: how many sizes the cell may be tested at (``data.max_traj``: sweep/looks): every p-value
-    #: is multiplied by it (Bonferroni over the planned looks)
-    looks: int = 1
+    #: the share of the level this size of the cell may spend (``data.max_traj``: sweep/looks):
+    #: every p-value is divided by it (weighted Bonferroni over the planned sizes); 1: one size
+    look_share: float = 1.0
 
 
 @dataclass(frozen=True)

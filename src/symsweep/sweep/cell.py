@@ -205,7 +205,8 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
     ``test`` is the test a re-run makes (``@intervened``: the interventional one); the run is
     still tagged with the cell's own mode, so the report counts it in the cell's Holm family
     and places it beside the cell, as a re-run of the same question."""
-    test = test or spec.test
+    # A re-run is one test at one size: only the raw cell plans looks (data.max_traj).
+    test = replace(test or spec.test, look_share=1.0) if variant else spec.test
     name = variant_name(spec, variant)
     transform_name = spec.transform + variant
     mode = spec.test.mode
@@ -228,7 +229,7 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
                         "seed": spec.seed, "n_traj": data.trajs.n_traj, **planned.params, "test.mode": test.mode,
                         **(extra_params or {})},
                # interventional modes: how the transformed starts fared (stages/intervene)
-               metrics=dict(data.trajs.meta.get("starts") or {}) | {"planned_looks": spec.test.looks},
+               metrics=dict(data.trajs.meta.get("starts") or {}) | {"look_share": spec.test.look_share},
                # the data the verdict was decided on, when a larger look decided it
                tags={DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]} if looked else None)
         run.log_datasets(inputs)
