@@ -16,7 +16,9 @@ rarities, smallest first). It prints:
   initial-state control reads that cell confounded: a false alarm, at most alpha;
 * each discriminator's pooled accuracy spread over the seeds against Binomial(n, 1/2): the
   variance ratio and its chi-square p-value (a ratio above 1 is what dependent folds do);
-* the wall time per identity cell, trained and tested.
+* with ``data.max_traj`` set, how many trajectories decided each identity cell: it is tested
+  at each larger size while it stays undecided among ``--family`` cells, as a sweep's job does;
+* the wall time per identity cell, trained and tested (all its sizes, and its planted controls).
 
 Usage::
 
@@ -47,7 +49,7 @@ from symsweep.stages.transform import ensure_labelled, read_labelled  # noqa: E4
 from symsweep.sweep.systems import resolve_cell  # noqa: E402
 from symsweep.util.seeding import rng_for  # noqa: E402
 from symsweep.verdicts.inputs import padded_features  # noqa: E402
-from symsweep.verdicts.rule import ASYMMETRIC, cell_verdict, equivalence_alpha  # noqa: E402
+from symsweep.verdicts.rule import ASYMMETRIC  # noqa: E402
 from tests.helpers.config import compose_config  # noqa: E402
 
 
@@ -70,29 +72,33 @@ def main() -> None:
         fired, per_stat, detected, times = 0, Counter(), Counter(), []
         alone, family, smallest, confounded = Counter(), Counter(), Counter(), 0
         spread: dict[str, list[float]] = {}
+        sizes: Counter = Counter()
         alpha = 0.01
         for seed in seeds:
             cfg = compose_config("transform=identity", f"seed={seed}", f"paths.data={tmp}", "control.initial_state=false",
                                  *args.overrides)
             spec = resolve_cell(cfg)
-            rule, alpha = spec.test.verdict, spec.test.verdict.alpha
+            alpha = spec.test.verdict.alpha
             schema = spec.labels.schema
-            rollout = ensure_trajectories(spec.source)
-            data = read_labelled(ensure_labelled(spec.labels, rollout, spec.source.key), schema)
             t0 = time.perf_counter()
-            result = run_tests(data, schema, spec.test)
+            # The cell at its first size, then (data.max_traj) at each larger one while it stays
+            # undecided among --family cells, as a sweep's job does (sweep/cell.py).
+            for look in (spec, *spec.looks):
+                rollout = ensure_trajectories(look.source)
+                data = read_labelled(ensure_labelled(look.labels, rollout, look.source.key), schema)
+                result = run_tests(data, schema, look.test)
+                result.sensitivity = sens = planted_control(data, schema, look.test, look.sensitivity)
+                if result.verdict_among(args.family) not in ("inconclusive", "underpowered"):
+                    break
+            sizes[data.trajs.n_traj] += 1
             times.append(time.perf_counter() - t0)
             fired += result.p_asymmetry < alpha
             for d in result.discriminators:  # (correct - n/2)^2 / (n/4): chi-square(1) under Binomial(n, 1/2)
                 spread.setdefault(d.name, []).append((d.result.correct - d.result.n / 2) ** 2 / (d.result.n / 4))
             for k, p in result.p_values.items():
                 per_stat[k] += p < alpha
-            sens = planted_control(data, schema, spec.test, spec.sensitivity)
             smallest[f"{sens.detected:g}"] += 1
-            eq_alpha = equivalence_alpha(rule.confidence)
-            v1 = cell_verdict(result.p_asymmetry, result.p_equivalence, result.learned, sens.shown, alpha, eq_alpha)
-            vf = cell_verdict(min(1.0, args.family * result.p_asymmetry), min(1.0, args.family * result.p_equivalence),
-                              result.learned, sens.shown, alpha, eq_alpha)
+            v1, vf = result.verdict, result.verdict_among(args.family)
             alone[v1] += 1
             family[vf] += 1
             x, lengths = padded_features(data.trajs, schema)
@@ -101,12 +107,12 @@ def main() -> None:
                 detected[rarity] += score_cell(planted, lengths, data, with_folds(spec.test, len(data.label))).p_asymmetry < alpha
             line = (f"seed {seed}: identity p={result.p_asymmetry:.3g} p_eq={result.p_equivalence:.3g} "
                     f"(gru {100 * result.test.accuracy:.1f}%, trees {100 * result.discriminators[-1].result.accuracy:.1f}%, "
-                    f"n={result.test.n}, learned {result.learned}), planted found at {sens.detected:g}, "
+                    f"n={result.test.n} of {data.trajs.n_traj}, learned {result.learned}), planted found at {sens.detected:g}, "
                     f"alone {v1}, in {args.family} {vf}, {times[-1]:.1f} s")
             if args.control:
                 ccfg = compose_config(f"transform={args.control}", f"seed={seed}", f"paths.data={tmp}", *args.overrides)
                 cspec = resolve_cell(ccfg)
-                cdata = read_labelled(ensure_labelled(cspec.labels, rollout, cspec.source.key), schema)
+                cdata = read_labelled(ensure_labelled(cspec.labels, ensure_trajectories(cspec.source), cspec.source.key), schema)
                 cx, clen = padded_features(cdata.trajs, schema)
                 ctest = with_folds(cspec.test, len(cdata.label))
                 init, field = initial_state_control(cx, clen, cdata, schema, ctest.discriminator, ctest.verdict,
@@ -120,6 +126,7 @@ def main() -> None:
               f"(exact 95% CI [{ci.low:.3f}, {ci.high:.3f}])")
         print(f"identity verdicts, each alone: {_rates(alone, n)}")
         print(f"identity verdicts, Bonferroni over {args.family} cells: {_rates(family, n)}")
+        print("trajectories that decided identity: " + ", ".join(f"{k}: {v}/{n}" for k, v in sorted(sizes.items())))
         print("planted control, smallest rarity found: " + ", ".join(f"{r}: {c}/{n}" for r, c in sorted(smallest.items())))
         print("each statistic alone fired: " + ", ".join(f"{k} {v}/{n}" for k, v in per_stat.items()))
         if args.rarities:

@@ -35,7 +35,8 @@ def app(cfg: DictConfig) -> dict:
         spec = resolve_cell(cfg)
         info = sweep_info(hc.sweep.dir) if multirun else {}
         if info:
-            where = Where(Tracker(info["tracking_uri"]), info["experiment_id"], info["parent_run_id"])
+            where = Where(Tracker(info["tracking_uri"]), info["experiment_id"], info["parent_run_id"],
+                          int(info.get("n_cells", 1)))
         else:
             tracker = Tracker(tracking_uri(cfg.mlflow.tracking_uri))
             where = Where(tracker, tracker.ensure_experiment(cfg.experiment_name, Path(cfg.mlflow.artifact_root)), None)

@@ -62,7 +62,7 @@ def certify(cfg: DictConfig, transforms: list[str], params: dict, files: list[Pa
                                  {"experiment": cfg.experiment_name, "n_cells": len(transforms),
                                   "transforms": ",".join(transforms), **params},
                                  command=" ".join(["python -m symsweep.search", *sys.argv[1:]]))
-    where = Where(tracker, experiment_id, parent)
+    where = Where(tracker, experiment_id, parent, len(transforms))
     summaries: list[CellSummary] = []
     for spec in specs:
         try:

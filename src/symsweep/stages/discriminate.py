@@ -149,11 +149,17 @@ class CellResult:
 
     @property
     def verdict(self) -> str:
+        return self.verdict_among(1)
+
+    def verdict_among(self, cells: int) -> str:
+        """The verdict with both p-values times ``cells``: Bonferroni over a sweep of that many,
+        never less strict than the Holm the report applies, so what a job can say before the
+        sweep ends (``data.max_traj`` rolls out more until the cell decides at this level)."""
         if self.mode == OBSERVATIONAL and self.init is not None and self.init.verdict == ASYMMETRIC:
             return CONFOUNDED
         sensitive = self.sensitivity is not None and self.sensitivity.shown
-        return cell_verdict(self.p_asymmetry, self.p_equivalence, self.learned, sensitive,
-                            self.rule.alpha, equivalence_alpha(self.rule.confidence))
+        return cell_verdict(min(1.0, cells * self.p_asymmetry), min(1.0, cells * self.p_equivalence), self.learned,
+                            sensitive, self.rule.alpha, equivalence_alpha(self.rule.confidence))
 
 
 def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig,

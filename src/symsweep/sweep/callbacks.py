@@ -36,7 +36,7 @@ log = logging.getLogger(__name__)
 SWEEP_FILE = ".symsweep_sweep.json"
 
 
-def sweep_info(sweep_dir: str | Path) -> dict[str, str]:
+def sweep_info(sweep_dir: str | Path) -> dict[str, Any]:
     """The experiment and parent run ids the callback recorded for the jobs of this sweep."""
     path = Path(sweep_dir) / SWEEP_FILE
     return json.loads(path.read_text()) if path.exists() else {}
@@ -81,7 +81,7 @@ class SweepCallback(Callback):
         )
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
-        info = {"experiment_id": experiment_id, "parent_run_id": parent, "tracking_uri": tracker.uri}
+        info = {"experiment_id": experiment_id, "parent_run_id": parent, "tracking_uri": tracker.uri, "n_cells": len(jobs)}
         (sweep_dir / SWEEP_FILE).write_text(json.dumps(info))
         log.info("sweep %s: %d cells, MLflow experiment %r, parent run %s", config.experiment_name, len(jobs), config.experiment_name, parent)
 

@@ -67,6 +67,7 @@ class Where:
     tracker: Tracker
     experiment_id: str
     parent_id: str | None
+    cells: int = 1  # the sweep's cell count: the family an undecided cell must decide in (data.max_traj)
 
 
 def variant_name(spec: CellSpec, variant: str = "") -> str:
@@ -219,7 +220,7 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
         # A raw cell left undecided is tested again on more trajectories (data.max_traj, sweep/looks).
         planned, looked = spec, False
         for look in spec.looks if variant == "" else ():
-            if result.verdict not in (INCONCLUSIVE, UNDERPOWERED):
+            if result.verdict_among(where.cells) not in (INCONCLUSIVE, UNDERPOWERED):
                 break
             log.info("%s: %s at %d trajectories; rolling out %d", name, result.verdict, data.trajs.n_traj,
                      look.source.n_traj)
