@@ -11,11 +11,11 @@ import pytest
 import yaml
 
 from symsweep.util.seeding import file_hash
-from tests.helpers.cli import read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
-TINY = ["data.n_traj=300", "discriminator.max_steps=9"]
+TINY = ["data.n_traj=300", "discriminator.max_steps=9", *ONE_SPLIT]
 
 
 def test_gymnasium_env_by_id_end_to_end(workdir):
@@ -78,7 +78,7 @@ def test_sb3_policy_file(workdir):
     model.learn(total_timesteps=64)
     model.save(workdir / "car_ppo.zip")
     args = ["-m", "symsweep", "env=mountain_car", "policy=sb3", f"policy.agent.path={workdir / 'car_ppo.zip'}",
-            "transform=identity", "data.n_traj=60", "discriminator.max_steps=6", "experiment_name=sb3"]
+            "transform=identity", "data.n_traj=60", "discriminator.max_steps=6", "experiment_name=sb3", *ONE_SPLIT]
     r = run_cli(args, workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "mountain_car/sb3/identity/seed0" in r.stdout

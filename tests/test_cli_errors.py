@@ -12,11 +12,11 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from tests.helpers.cli import ROOT, read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, ROOT, read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
-TINY = ["data.n_traj=60", "discriminator.max_steps=6", "experiment_name=tiny"]
+TINY = ["data.n_traj=60", "discriminator.max_steps=6", "experiment_name=tiny", *ONE_SPLIT]
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,7 @@ import pytest
 
 from symsweep.compare import diff
 from symsweep.tracking.results import Row
+from tests.helpers.cli import ONE_SPLIT
 
 
 def _row(transform: str, acc: float, verdict: str, half: float = 0.02, policy: str = "random") -> Row:
@@ -45,7 +46,7 @@ def test_compare_two_real_sweeps_flags_the_verdict_that_gravity_breaks(workdir):
     # In-process (the basic launcher): this is about compare, and the joblib launcher the
     # experiment picks is tested end to end by tests/test_sweep_verdicts.py.
     sweep = ["-m", "symsweep", "+experiment=quick", "transform=identity,reflect_y", "data.n_traj=600",
-             "discriminator.max_steps=30", "hydra/launcher=basic"]
+             "discriminator.max_steps=30", "hydra/launcher=basic", *ONE_SPLIT]
     assert run_cli([*sweep, "-m"], workdir).returncode == 0
     r = run_cli(["-m", "symsweep.compare", "quick"], workdir)
     assert r.returncode == 2 and "only one sweep" in r.stderr

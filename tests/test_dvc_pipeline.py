@@ -32,7 +32,7 @@ def _copy_project(dest: Path) -> None:
 def test_dvc_repro_quick(tmp_path):
     _copy_project(tmp_path)
     (tmp_path / "params.yaml").write_text(
-        'experiment: quick\noverrides: "data.n_traj=200 transform=identity,c4 discriminator.max_steps=9"\npolicies: []\n'
+        'experiment: quick\noverrides: "data.n_traj=200 transform=identity,c4 discriminator.max_steps=9 data.folds=1 data.max_traj=null"\npolicies: []\n'
     )
     # dvc.yaml's stages call `python`, as a user's activated environment would: put this
     # interpreter's environment first on PATH, since CI does not activate it.

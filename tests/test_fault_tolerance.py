@@ -10,11 +10,11 @@ from collections import Counter
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.helpers.cli import read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
-TINY = ["data.n_traj=200", "discriminator.max_steps=6"]
+TINY = ["data.n_traj=200", "discriminator.max_steps=6", *ONE_SPLIT]
 
 
 def _cells(workdir, experiment: str) -> list:

@@ -20,7 +20,7 @@ from symsweep.schema.transforms import parse_transform, sort_key
 from symsweep.sweep.grid import expand
 from symsweep.sweep.systems import validate
 from symsweep.util.errors import TransformError
-from tests.helpers.cli import read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, read_table, run_cli
 from tests.test_transforms import S2, S3
 
 BILLIARD = parse_schema(OmegaConf.load(Path(__file__).resolve().parents[1] / "conf/env/billiard.yaml").schema)
@@ -139,7 +139,7 @@ def test_a_scans_zero_is_an_identity_control(spec, identity):
 @pytest.mark.slow
 def test_a_scan_runs_as_a_sweep_whose_zero_is_the_control(workdir):
     r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=rotate_by", "transform.angle=90,0,45",
-                 "data.n_traj=300", "discriminator.max_steps=6", "hydra/launcher=basic", "-m"], workdir)
+                 "data.n_traj=300", "discriminator.max_steps=6", "hydra/launcher=basic", *ONE_SPLIT, "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/quick/table.csv")
     assert [t for (_, _, t) in table] == ["rot0_z", "rot45_z", "rot90_z"]  # in the scan's order

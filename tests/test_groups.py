@@ -28,6 +28,7 @@ from symsweep.schema.fields import Frame
 from symsweep.verdicts.rule import ASYMMETRIC as A
 from symsweep.verdicts.rule import SYMMETRIC as S
 from symsweep.verdicts.rule import UNDERPOWERED as U
+from tests.helpers.cli import ONE_SPLIT
 
 PLANE = Frame(dim=2, axes=("x", "y"))
 SPACE = Frame(dim=3, axes=("x", "y", "z"))
@@ -304,7 +305,7 @@ def test_closure_runs_the_predicted_elements_as_cells_of_the_same_sweep(workdir)
 
     r = run_cli(["-m", "symsweep", "+experiment=quick", "transform=identity,c4,reflect_x", "data.n_traj=2000",
                  "discriminator.min_steps=100", "discriminator.max_steps=200", "sensitivity.rarities=[0.2]",
-                 "sensitivity.required=0.2", "report.closure=true", "-m"], workdir)
+                 "sensitivity.required=0.2", "report.closure=true", *ONE_SPLIT, "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "closure: running 5 predicted element(s): rot180_z, rot270_z, mirror0_z, mirror45_z, mirror135_z" in r.stdout
     table = read_table(workdir / "outputs/quick/table.csv")

@@ -12,13 +12,13 @@ from __future__ import annotations
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.helpers.cli import read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, read_table, run_cli
 
 pytestmark = pytest.mark.slow
 
 # Small: two transforms, 600 trajectories (240 test), a short training budget, one process.
 # No planted control, so nothing can read symmetric; the test is about the confounded cell.
-TINY = ["transform=identity,translate_x", "data.n_traj=600", "discriminator.min_steps=40",
+TINY = [*ONE_SPLIT, "transform=identity,translate_x", "data.n_traj=600", "discriminator.min_steps=40",
         "discriminator.max_steps=120", "sensitivity.enabled=false", "hydra/launcher=basic",
         "experiment_name=intervened"]
 

@@ -32,6 +32,7 @@ from symsweep.util.errors import SchemaError
 from symsweep.util.seeding import rng_for
 from symsweep.verdicts.discriminator import DiscriminatorConfig
 from symsweep.verdicts.inputs import padded_features
+from tests.helpers.cli import ONE_SPLIT
 from tests.helpers.config import compose_config
 
 
@@ -330,7 +331,7 @@ def test_a_sweep_over_the_three_modes_through_the_cli(tmp_path):
 
     from tests.helpers.cli import run_cli
 
-    tiny = ["data.n_traj=200", "discriminator.min_steps=40", "discriminator.max_steps=80", "experiment_name=modes",
+    tiny = [*ONE_SPLIT, "data.n_traj=200", "discriminator.min_steps=40", "discriminator.max_steps=80", "experiment_name=modes",
             "sensitivity.enabled=false", "hydra/launcher=basic"]
     r = run_cli(["-m", "symsweep", "transform=identity,translate_x", "test=observational,interventional,replay", *tiny, "-m"],
                 tmp_path)

@@ -17,12 +17,12 @@ from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
 
 from symsweep.verdicts.rule import VERDICT_CODES
-from tests.helpers.cli import read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, read_table, run_cli
 from tests.helpers.mlflow_server import ADMIN, PASSWORD, mlflow_server
 
 pytestmark = pytest.mark.slow
 
-TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6"]
+TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6", *ONE_SPLIT]
 CREDENTIALS = {"MLFLOW_TRACKING_USERNAME": ADMIN, "MLFLOW_TRACKING_PASSWORD": PASSWORD}
 
 

@@ -18,11 +18,11 @@ from collections import Counter
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.helpers.cli import run_cli
+from tests.helpers.cli import ONE_SPLIT, run_cli
 
 pytestmark = pytest.mark.slow
 
-ARGS = ["-m", "symsweep", "transform=identity,c2,c4,c8", "data.n_traj=400", "discriminator.max_steps=12",
+ARGS = ["-m", "symsweep", *ONE_SPLIT, "transform=identity,c2,c4,c8", "data.n_traj=400", "discriminator.max_steps=12",
         "experiment_name=killed", "-m"]
 
 

@@ -6,9 +6,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from symsweep.sweep.grid import config_dir
-from tests.helpers.cli import read_table, run_cli
+from tests.helpers.cli import ONE_SPLIT, read_table, run_cli
 
-TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6"]
+TINY = ["transform=identity,c4", "data.n_traj=200", "discriminator.max_steps=6", *ONE_SPLIT]
 
 
 def test_slurm_launcher_config_composes_to_hydras_submitit_slurm_launcher():

@@ -10,6 +10,7 @@ import pytest
 from symsweep.envs.uav_wind import UAVWindSim
 from symsweep.envs.vec_env import BatchedVecEnv
 from symsweep.util.errors import SchemaError
+from tests.helpers.cli import ONE_SPLIT
 from tests.helpers.config import compose_config
 
 _cfg = compose_config
@@ -152,7 +153,7 @@ def test_tiny_uav_sweep_with_a_trained_policy_end_to_end(workdir):
     # In-process (the basic launcher): the experiment's joblib launcher, and a rollout pool inside
     # one of its jobs, are tested by test_uav_wind.py's tiny sweep.
     r = run_cli(["-m", "symsweep", "+experiment=uav_wind", "transform=identity,rotate_z", "data.n_traj=300",
-                 "discriminator.max_steps=9", "hydra/launcher=basic", "-m"], workdir)
+                 "discriminator.max_steps=9", "hydra/launcher=basic", *ONE_SPLIT, "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     table = read_table(workdir / "outputs/uav_wind/table.csv")
     assert {(p, t) for (_, p, t) in table} >= {(p, t) for p in ("random", "rl") for t in ("identity", "rotate_z")}
@@ -186,7 +187,7 @@ def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(work
     tiny_training = ('policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",'
                      '"train.pretrain.episodes=32","train.pretrain.epochs=1"]')
     r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity,c4", "data.n_traj=120",
-                 "discriminator.max_steps=6", tiny_training, "-m"], workdir)
+                 "discriminator.max_steps=6", tiny_training, *ONE_SPLIT, "-m"], workdir)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-4000:]
     for name in ("pusher_rl1", "pusher_rl2"):

@@ -17,6 +17,7 @@ from gymnasium.utils.env_checker import check_env
 import symsweep.envs  # noqa: F401 - registers the env IDs
 from symsweep.envs.uav_wind import UAVState, UAVWindSim
 from symsweep.schema.transforms import rotation_matrices
+from tests.helpers.cli import ONE_SPLIT
 
 STEPS = 150
 TOL = 1e-6
@@ -191,6 +192,7 @@ def test_tiny_uav_sweep_end_to_end(workdir):
             "hydra.sweeper.params.policy=random_uav",
             "transform=identity,rotate_x,reflect_z",
             "data.n_traj=300",
+            *ONE_SPLIT,
             "data.rollout_batch=150",
             "discriminator.max_steps=9",
             "-m",

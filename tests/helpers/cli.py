@@ -14,6 +14,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]  # the repository
 
+#: For sweeps whose test is about plumbing (tracking, resuming, launchers, re-runs, reports), at
+#: sizes far too small to decide a symmetric cell: the single split and one size, so that a
+#: tiny identity cell is not cross-fitted (data.folds: auto) or rolled out again at 2n and 4n
+#: (the experiments' data.max_traj: auto). Both are tested where they are the subject:
+#: tests/test_crossfit.py, tests/test_looks.py, tests/test_calibration.py.
+ONE_SPLIT = ["data.folds=1", "data.max_traj=null"]
+
 
 def run_cli(args: list[str], cwd: Path, timeout: int = 600, env: dict[str, str] | None = None
             ) -> subprocess.CompletedProcess:
