@@ -1,6 +1,8 @@
 """What "symmetric" can claim at a given number of trajectories, from the equivalence test alone.
 
-For each N it prints, for the single split (40% tested) and for cross-fitting (all N tested):
+For each N it prints, for the single split (40% tested) and for chained cross-fitting at
+``--folds`` (K - 1 of K folds tested; ``data.folds: auto`` picks 3 below 5,000 trajectories),
+and for the ceiling of every trajectory tested:
 
 * the smallest total-variation distance a verdict can rule out when a discriminator scores
   exactly 50%: TV = 2 eps, where eps solves "the exact binomial P(X <= n/2 | 0.5 + eps) equals
@@ -39,13 +41,15 @@ def main() -> None:
     ap.add_argument("--family", type=int, default=10, help="cells in the sweep (Bonferroni over them)")
     ap.add_argument("--margin", type=float, default=0.05)
     ap.add_argument("--test-share", type=float, default=0.4, help="the single split's test fraction")
+    ap.add_argument("--folds", type=int, default=3, help="chained cross-fitting's K")
     args = ap.parse_args()
     level = 0.025
     print(f"| N | tested | TV ruled out, alone | in {args.family} cells | P(pass at eps={args.margin:g}), alone "
           f"| in {args.family} cells |")
     print("|---|---|---|---|---|---|")
     for N in args.sizes:
-        for name, n in (("single split", int(args.test_share * N)), ("cross-fitted", N)):
+        for name, n in (("single split", int(args.test_share * N)),
+                        (f"chained, {args.folds} folds", (args.folds - 1) * N // args.folds), ("every one", N)):
             print(f"| {N:,} | {n:,} ({name}) | {smallest_tv(n, level):.3f} | {smallest_tv(n, level / args.family):.3f} "
                   f"| {pass_rate(n, args.margin, level):.3f} | {pass_rate(n, args.margin, level / args.family):.3f} |")
 
