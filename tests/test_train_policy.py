@@ -186,7 +186,9 @@ def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(work
 
     tiny_training = ('policy_training.overrides=["train.total_timesteps=512","train.n_envs=4",'
                      '"train.pretrain.episodes=32","train.pretrain.epochs=1"]')
-    r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity,c4", "data.n_traj=120",
+    # identity alone: the sweep is about training then sweeping; what each transform reads is
+    # tested in tests/test_pusher.py.
+    r = run_cli(["-m", "symsweep", "+experiment=pusher", "transform=identity", "data.n_traj=120",
                  "discriminator.max_steps=6", tiny_training, *ONE_SPLIT, "-m"], workdir)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-4000:]
@@ -196,7 +198,7 @@ def test_tiny_pusher_sweep_trains_its_two_policies_side_by_side_then_sweeps(work
     assert "training it with recipe pusher_rl1" in out and "training it with recipe pusher_rl2" in out
     table = read_table(workdir / "outputs/pusher/table.csv")
     policies = ("random", "expert", "rl1", "rl2")
-    assert {(p, t) for (_, p, t) in table} == {(p, t) for p in policies for t in ("identity", "c4")}
+    assert {(p, t) for (_, p, t) in table} == {(p, "identity") for p in policies}
     assert all(row["verdict"] != "failed" for row in table.values())
 
 
