@@ -58,6 +58,7 @@ class CellSummary:
     verdict: str
     accuracy: float | None
     status: str  # ran, skipped, reused
+    n_traj: int = 0  # trajectories the cell was decided on (a larger planned size: data.max_traj)
 
 
 @dataclass(frozen=True)
@@ -78,14 +79,16 @@ def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
     summaries = []
     done = _finished(where, spec.key, variant_name(spec))
     loaded: tuple[Labelled, Inputs] | None = None
-    if done is not None:
-        summaries.append(done)
-        verdict = done.verdict
-    else:
+    if done is None:
         loaded = _labelled(spec)
         result = _record(where, spec, spec.key, "", *loaded)
-        verdict = result.verdict
-        summaries.append(CellSummary(variant_name(spec), verdict, result.test.accuracy, "ran"))
+        done = CellSummary(variant_name(spec), result.verdict, result.test.accuracy, "ran", result.n_traj)
+    summaries.append(done)
+    verdict = done.verdict
+    # A cell a larger size decided is re-run at that size (data.max_traj).
+    decided = next((look for look in spec.looks if look.source.n_traj == done.n_traj), None)
+    if decided is not None:
+        spec, loaded = decided, None
     for variant in reruns(spec, verdict):
         rerun = _intervened_rerun(spec, where) if variant == INTERVENED else _matched_rerun(spec, where, loaded)
         if rerun is not None:
@@ -190,12 +193,14 @@ def _finished(where: Where, key: str, name: str) -> CellSummary | None:
     if here:
         r = here[0]
         log.info("%s: already finished in this sweep (run %s), skipping", name, r.info.run_id)
-        return CellSummary(name, r.data.tags.get(VERDICT, "?"), r.data.metrics.get("test_accuracy"), "skipped")
+        return CellSummary(name, r.data.tags.get(VERDICT, "?"), r.data.metrics.get("test_accuracy"), "skipped",
+                           int(r.data.params.get("n_traj", 0)))
     if finished:
         r = finished[0]
         new_id = tracker.reuse_cell(r, where.experiment_id, parent_id)
         log.info("%s: inputs unchanged since run %s; reused its result as run %s", name, r.info.run_id, new_id)
-        return CellSummary(name, r.data.tags.get(VERDICT, "?"), r.data.metrics.get("test_accuracy"), "reused")
+        return CellSummary(name, r.data.tags.get(VERDICT, "?"), r.data.metrics.get("test_accuracy"), "reused",
+                           int(r.data.params.get("n_traj", 0)))
     return None
 
 
