@@ -88,7 +88,7 @@ def main() -> None:
                 data = read_labelled(ensure_labelled(look.labels, rollout, look.source.key), schema)
                 result = run_tests(data, schema, look.test)
                 result.sensitivity = sens = planted_control(data, schema, look.test, look.sensitivity)
-                if result.verdict_among(args.family) not in ("inconclusive", "underpowered"):
+                if not result.undecided_among(args.family):
                     break
             sizes[data.trajs.n_traj] += 1
             times.append(time.perf_counter() - t0)

@@ -61,6 +61,7 @@ from symsweep.verdicts.rule import (
     CONFOUNDED,
     INCONCLUSIVE,
     SYMMETRIC,
+    UNDERPOWERED,
     TestResult,
     cell_verdict,
     equivalence_alpha,
@@ -160,6 +161,10 @@ class CellResult:
         sensitive = self.sensitivity is not None and self.sensitivity.shown
         return cell_verdict(min(1.0, cells * self.p_asymmetry), min(1.0, cells * self.p_equivalence), self.learned,
                             sensitive, self.rule.alpha, equivalence_alpha(self.rule.confidence))
+
+    def undecided_among(self, cells: int) -> bool:
+        """Whether more trajectories could still decide the cell among ``cells`` (data.max_traj)."""
+        return self.verdict_among(cells) in (INCONCLUSIVE, UNDERPOWERED)
 
 
 def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig,

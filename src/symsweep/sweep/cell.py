@@ -43,7 +43,7 @@ from symsweep.tracking.runs import (
 )
 from symsweep.util.errors import DataError
 from symsweep.util.progress import progress_bar
-from symsweep.verdicts.rule import CONFOUNDED, INCONCLUSIVE, UNDERPOWERED
+from symsweep.verdicts.rule import CONFOUNDED
 
 log = logging.getLogger(__name__)
 
@@ -223,13 +223,13 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
     with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
         result = _tested(spec, data, inputs, variant, test, transform_name)
         # A raw cell left undecided is tested again on more trajectories (data.max_traj, sweep/looks).
-        planned, looked = spec, False
+        planned = spec
         for look in spec.looks if variant == "" else ():
-            if result.verdict_among(where.cells) not in (INCONCLUSIVE, UNDERPOWERED):
+            if not result.undecided_among(where.cells):
                 break
-            log.info("%s: %s at %d trajectories; rolling out %d", name, result.verdict, data.trajs.n_traj,
-                     look.source.n_traj)
-            spec, (data, inputs), looked = look, _labelled(look), True
+            log.info("%s: %s among the sweep's %d cells at %d trajectories; rolling out %d", name,
+                     result.verdict_among(where.cells), where.cells, data.trajs.n_traj, look.source.n_traj)
+            spec, (data, inputs) = look, _labelled(look)
             result = _tested(spec, data, inputs, variant, spec.test, transform_name)
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,
                         "seed": spec.seed, "n_traj": data.trajs.n_traj, **planned.params, "test.mode": test.mode,
@@ -237,7 +237,7 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
                # interventional modes: how the transformed starts fared (stages/intervene)
                metrics=dict(data.trajs.meta.get("starts") or {}) | {"look_share": spec.test.look_share},
                # the data the verdict was decided on, when a larger look decided it
-               tags={DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]} if looked else None)
+               tags={DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]} if spec is not planned else None)
         run.log_datasets(inputs)
         run.log_result(result, name, planned.config_yaml)
     t, i = result.test, result.init

@@ -22,6 +22,7 @@ is refused for them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 from omegaconf import DictConfig, open_dict
@@ -58,7 +59,7 @@ def shares(looks: int) -> list[float]:
     return [0.5 ** (i + 1) for i in range(looks - 1)] + [0.5 ** (looks - 1)]
 
 
-def with_looks(cfg: DictConfig, spec: CellSpec, resolve) -> CellSpec:
+def with_looks(cfg: DictConfig, spec: CellSpec, resolve: Callable[[DictConfig], CellSpec]) -> CellSpec:
     """``spec`` with its planned looks: the same cell resolved (by ``resolve``, the edge's
     ``resolve_cell``) at each larger size, and every size's test told its share of the level."""
     max_traj = cfg.data.get("max_traj")
