@@ -12,6 +12,11 @@ search:
   # independent stream), so that the certificate (data.n_traj at `seed`) tests trajectories the
   # search never saw.
   n_traj: 4000
+  # A recorded dataset (env=parquet, env=minari) has no second stream: it is split by trajectory,
+  # by a draw seeded by `seed`, into the search's part (this fraction of its trajectories;
+  # search.n_traj does not apply) and the certificate's part (the rest), on which the cells run
+  # (src/symsweep/search/split.py).
+  parquet_fraction: 0.4
   families: [mirror, rot]     # mirror lines (planes through the rotation axis in 3d), rotations about it
   grid_deg: {mirror: 1.0, rot: 2.0}   # the profile's step on each circle (degrees)
   random_starts: 4            # starts drawn uniformly on each circle, beside the named transforms'

@@ -199,13 +199,24 @@ def test_a_certified_cell_is_the_sweeps_cell():
     assert cell_key(cell_config(cfg, "mirror30")) != cell_key(cell_config(cfg, "mirror31"))
 
 
-def test_search_refuses_a_single_recorded_dataset(tmp_path):
-    from symsweep.search.run import search_data, search_seed
+def test_search_reads_a_recorded_datasets_search_part(tmp_path):
+    """A recorded dataset is split, not refused: the search reads its search part only
+    (tests/test_search_parquet.py tests the split and the certificate's part)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
-    cfg = _search_config("env=parquet", "policy=recorded", f"env.path={tmp_path}/x.parquet",
+    from symsweep.search.run import search_data, search_seed
+    from symsweep.search.split import split_recorded
+
+    xy = np.random.default_rng(0).normal(size=(2, 100 * 4))
+    pq.write_table(pa.table({"traj_id": np.repeat(np.arange(100), 4), "t": np.tile(np.arange(4.0), 100),
+                             "x": xy[0], "y": xy[1]}), tmp_path / "x.parquet")
+    cfg = _search_config("env=parquet", "policy=recorded", f"env.path={tmp_path}/x.parquet", f"paths.data={tmp_path}",
                          "env.schema={frame: {dim: 2d, axes: [x, y]}, fields: {p: {kind: point, columns: [x, y]}}}")
-    with pytest.raises(ConfigError, match="split it into two files"):
-        search_data(cfg)
+    trajs, _ = search_data(cfg)
+    assert trajs.n_traj == 40 and set(trajs.ids.tolist()) < set(range(100))
+    cert = split_recorded(cfg).certificate
+    assert not set(trajs.ids.tolist()) & set(pq.read_table(cert).column("traj_id").to_numpy().tolist())
     assert search_seed(0) != 0 and search_seed(0) == search_seed(0) < 2**31
 
 

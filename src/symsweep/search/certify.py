@@ -5,10 +5,11 @@ What an optimiser found is a hypothesis. Each proposed element becomes an ordina
 discriminated and decided by the full verdict rule (both discriminators, the initial-state
 control, the planted control), on the experiment's own rollout (``data.n_traj`` at
 ``seed``), while the search read a rollout of its own (``search.n_traj`` at a seed derived
-from ``seed`` under the name "search": an independent random stream). All cells run under one
-MLflow parent, as a sweep's do, so the report's Holm correction covers every element proposed
-together with the identity control and the families tested whole, and ``groups.md``, the
-closure check and the tables come out exactly as for a sweep.
+from ``seed`` under the name "search": an independent random stream); on a recorded dataset,
+the cells read its certificate part and the search its search part (:mod:`symsweep.search.split`).
+All cells run under one MLflow parent, as a sweep's do, so the report's Holm correction covers
+every element proposed together with the identity control and the families tested whole, and
+``groups.md``, the closure check and the tables come out exactly as for a sweep.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from symsweep.search.split import certificate_config
 from symsweep.stages.report import failed_cells, write_report
 from symsweep.stages.spec import CellSpec
 from symsweep.sweep.cell import CellSummary, Where, run_cell
@@ -46,7 +48,8 @@ def certify(cfg: DictConfig, transforms: list[str], params: dict, files: list[Pa
 
     Every cell is resolved (validated) before any runs. Returns the parent run's id and the
     report's rows (Holm-corrected over all of them). ``files`` (the search's own table and
-    plot) are logged on the parent."""
+    plot) are logged on the parent. On a recorded dataset the cells read its certificate part."""
+    cfg = certificate_config(cfg)
     cfgs = [cell_config(cfg, t) for t in transforms]
     specs: list[CellSpec] = []
     for t, c in zip(transforms, cfgs, strict=True):

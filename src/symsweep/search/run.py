@@ -4,7 +4,8 @@
 tests call it directly. The search's trajectories are a rollout of their own: the experiment's
 system at ``search.n_traj`` trajectories and a seed derived from ``seed`` under the name
 "search", an independent random stream, so no trajectory the certificate tests was seen by
-the search (docs/search.md).
+the search (docs/search.md). A recorded dataset (``env=parquet``, ``env=minari``) has one set of
+trajectories, so it is split by trajectory instead, one part for each (:mod:`symsweep.search.split`).
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ from symsweep.search.families import families, whole_spec
 from symsweep.search.objective import SummaryMMD
 from symsweep.search.optimise import FamilyResult, search_family
 from symsweep.search.outputs import write_search
+from symsweep.search.split import is_recorded, split_recorded
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.sweep.systems import make_schema, resolve_source
 from symsweep.tracking.results import Row
 from symsweep.util.containers import plain
-from symsweep.util.errors import ConfigError
 from symsweep.util.progress import progress_bar
 from symsweep.util.seeding import content_hash, derive_seed, rng_for
 
@@ -51,22 +52,24 @@ def search_seed(seed: int) -> int:
     return derive_seed(seed, "search") % (2**31)
 
 
-def refuse_recorded(cfg: DictConfig) -> None:
+def check_recorded(cfg: DictConfig) -> None:
     """A recorded dataset has one set of trajectories, which the search and the certificate
-    cannot share; say so before any work."""
-    if cfg.env.get("path"):
-        raise ConfigError(f"env {cfg.env.name}: the search needs trajectories the certificate never sees, and a "
-                          "Parquet dataset has only one set; split it into two files and search on one of them "
-                          "(env.path), certifying on the other (docs/search.md)")
+    cannot share: split it (search/split.py) before any work, so a dataset too small for two
+    parts is refused first; a rerun finds the split made."""
+    if is_recorded(cfg):
+        split_recorded(cfg)
 
 
 def search_data(cfg: DictConfig):
-    """The search's own trajectories (rolled out if missing) and the schema they are fed with."""
-    refuse_recorded(cfg)
+    """The search's own trajectories and the schema they are fed with: a rollout of its own
+    (made if missing), or a recorded dataset's search part (search/split.py)."""
     s = cfg.search
-    sub = OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}})
     schema = make_schema(cfg.env, cfg.policy)
-    path = ensure_trajectories(resolve_source(sub))
+    if is_recorded(cfg):
+        path = split_recorded(cfg).search
+    else:
+        sub = OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}})
+        path = ensure_trajectories(resolve_source(sub))
     return read_trajectories(path, columns=schema.columns), schema
 
 
@@ -80,7 +83,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     """Search every family in ``search.families`` (or read the same search back from its cache
     under ``paths.data/search``: it is a deterministic function of its data and settings, so a
     rerun with another certificate size pays only for the cells) and list the cells to certify."""
-    refuse_recorded(cfg)
+    check_recorded(cfg)
     s = cfg.search
     schema = make_schema(cfg.env, cfg.policy)
     fams = families(schema, list(s.families))
