@@ -111,8 +111,9 @@ def test_no_module_is_over_400_lines(path):
 EDGE = "symsweep.sweep"
 ENTRY_POINTS = {f"symsweep.{m}" for m in ("__main__", "train", "evaluate", "export", "report", "compare")}
 # `python -m symsweep.search` is a command too: its entry, the run and the certificate read the
-# job's config and build cells as a sweep does. Its families, objective and optimiser do not.
-ENTRY_POINTS |= {f"symsweep.search.{m}" for m in ("__main__", "run", "certify")}
+# job's config and build cells as a sweep does, and the split resolves a recorded dataset's
+# source from it. Its families, objective and optimiser do not.
+ENTRY_POINTS |= {f"symsweep.search.{m}" for m in ("__main__", "run", "certify", "split")}
 
 
 def _edge_imports(tree: ast.Module, source: list[str]) -> list[tuple[int, bool, bool]]:
