@@ -48,7 +48,7 @@ PARTS = ("search", "certificate")
 
 @dataclass(frozen=True)
 class Split:
-    """Where the two parts are, and how many trajectories each holds."""
+    """Where the two parts are, and the key (dataset, seed, fraction) that names them."""
 
     key: str
     search: Path
