@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symsweep.schema.fields import wrap_angle
+from symsweep.schema.fields import Frame, Schema, wrap_angle
 from symsweep.schema.parse import parse_schema
 from symsweep.schema.transforms import parse_transform
 from symsweep.util.errors import SchemaError, TransformError
@@ -580,3 +580,60 @@ def test_discrete_actions_follow_their_permutations():
     bad = {**spec, "fields": {**spec["fields"], "push": {"kind": "discrete", "columns": ["a"], "permutations": {"reflect_x": [0, 0, 1]}}}}
     with pytest.raises(SchemaError, match="permutation of 0..2"):
         parse_schema(bad)
+
+
+# Directions on the sphere: the names the search gives the elements it finds off the frame's axes.
+def _frame3():
+    frame = Frame(dim=3, axes=("x", "y", "z"), bounds={"x": (-1.0, 1.0), "y": (-1.0, 1.0), "z": (-2.0, 0.0)},
+                  anchor="p", rotation_axis="z")
+    return Schema(frame=frame, fields=())
+
+
+def _element(spec: str, n: int = 4):
+    t = parse_transform(spec, _frame3())
+    return t.sample(n, np.random.default_rng(1), np.zeros((n, 3)))
+
+
+@pytest.mark.parametrize("tilted, named", [
+    ("rot90_tilt0az0", "rot90_z"), ("rot90_tilt90az0", "rot90_x"), ("rot90_tilt90az90", "rot90_y"),
+    ("c4_tilt90az0", "c4_x"), ("reflect_tilt90az0", "reflect_x"), ("reflect_tilt0az0", "reflect_z"),
+    ("reflect_tilt90az90", "reflect_y"), ("mirror30_tilt0az70", "mirror30_z"), ("shift0.5_tilt90az0", "shift0.5_x"),
+    ("mirror0_tilt90az0", "reflect_y"),
+])
+def test_a_direction_on_an_axis_is_that_axis(tilted, named):
+    (ra, ba), (rb, bb) = _element(tilted), _element(named)
+    np.testing.assert_allclose(ra, rb, atol=1e-12)
+    np.testing.assert_allclose(ba, bb, atol=1e-12)
+
+
+def test_tilted_elements_keep_their_axis_and_normal():
+    polar, azimuth = np.deg2rad(10.0), np.deg2rad(30.0)
+    u = np.array([np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth), np.cos(polar)])
+    for spec, image, det in (("rot90_tilt10az30", u, 1.0), ("rotate_tilt10az30", u, 1.0), ("c3_tilt10az30", u, 1.0),
+                             ("reflect_tilt10az30", -u, -1.0), ("mirror20_tilt10az30", u, -1.0)):
+        R, _ = _element(spec)
+        np.testing.assert_allclose(np.einsum("nij,j->ni", R, u), np.broadcast_to(image, (4, 3)), atol=1e-12)
+        np.testing.assert_allclose(np.einsum("nij,nkj->nik", R, R), np.broadcast_to(np.eye(3), (4, 3, 3)), atol=1e-12)
+        np.testing.assert_allclose(np.linalg.det(R), det, atol=1e-12)
+    R, _ = _element("rot90_tilt10az30", 1)
+    assert not np.allclose(R, _element("rot90_z", 1)[0])  # and they are not the untilted ones
+
+
+def test_a_translation_along_a_direction_moves_along_it_and_wraps():
+    t = parse_transform("translate_tilt90az45", _frame3())
+    start = np.zeros((500, 3))
+    R, b = t.sample(500, np.random.default_rng(0), start)
+    np.testing.assert_allclose(R, np.broadcast_to(np.eye(3), (500, 3, 3)))
+    assert np.all(b[:, 2] == 0.0)  # no component along z: z is neither moved nor wrapped
+    assert np.all((b[:, :2] >= -1.0) & (b[:, :2] < 1.0))  # wrapped into the x and y bounds
+    np.testing.assert_allclose(b[:, 0], b[:, 1])  # from the origin, the diagonal's wraps stay on it
+
+
+def test_directions_need_a_3d_frame_and_bounds():
+    with pytest.raises(TransformError, match="3d frame"):
+        parse_transform("rot90_tilt10az0", Schema(frame=Frame(dim=2, axes=("x", "y")), fields=()))
+
+    unbounded = Schema(frame=Frame(dim=3, axes=("x", "y", "z"), bounds={"x": (-1.0, 1.0)}, anchor="p"), fields=())
+    with pytest.raises(TransformError, match="schema.frame.bounds.y"):
+        parse_transform("translate_tilt90az45", unbounded)
+    assert parse_transform("rot0_tilt10az30", _frame3()).is_identity

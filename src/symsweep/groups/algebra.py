@@ -140,7 +140,7 @@ def element(name: str, frame: Frame, verdict: str = "", accuracy: float = math.n
     moves = [t for t in transform.tokens if t.op == "translate"]
     if moves:
         if len(moves) == 1 and all(t.op in ("identity", "translate") for t in transform.tokens):
-            return Element(name, TRANSLATION, verdict, accuracy, axis=frame.axes[moves[0].axis], offset=moves[0].offset)
+            return Element(name, TRANSLATION, verdict, accuracy, axis=moves[0].axis_name, offset=moves[0].offset)
         return Element(name, OTHER, verdict, accuracy)
     R, _ = transform.sample(8, np.random.default_rng(0), np.zeros((8, frame.dim)))
     if frame.dim == 1:

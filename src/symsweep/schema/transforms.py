@@ -15,6 +15,18 @@ and the fixed elements a scan sweeps over (``range()`` in a Hydra sweep, conf/tr
                               (in 3d: across the plane through the rotation axis at that angle)
     shift<offset>_<axis>      shift along the axis by exactly offset, wrapped into the bounds
 
+In a 3d frame the axis of any of these may be a direction on the sphere, ``tilt<polar>az<azimuth>``
+(degrees): the frame's rotation axis tilted by ``polar`` towards the in-plane direction at
+``azimuth`` from the plane's first axis (with z the rotation axis, ``tilt90az0`` is x and
+``tilt0az0`` is z). Then ``rot<deg>_<dir>``, ``c<n>_<dir>`` and ``rotate_<dir>`` turn about
+that direction, ``reflect_<dir>`` mirrors across the plane whose normal it is,
+``translate_<dir>`` and ``shift<offset>_<dir>`` move along it (each bounded coordinate wrapped
+into its bounds), and ``mirror<deg>_<dir>`` mirrors across the plane through it at ``deg`` from
+the image of the plane's first axis under the smallest rotation that takes the rotation axis to
+the direction. These are what the search (:mod:`symsweep.search`) proposes when the data's axes
+are not the system's: every element it can find has a name a cell can run, and a comma-free
+one, so it passes through Hydra overrides and closure rounds unquoted.
+
 so ``c4+reflect_x`` rotates by 90 degrees and then mirrors x, ``rot90`` is ``c4``, ``mirror0``
 is ``reflect_y`` and ``mirror45`` swaps x and y. Rotations without an axis turn
 about the frame's rotation axis (the plane itself in 2d). Everything is checked against the
@@ -31,17 +43,20 @@ the test is one of the dynamics alone.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from symsweep.schema.fields import PLANE_AXES, Frame, Schema
 from symsweep.util.errors import TransformError
 
-_TOKEN = re.compile(r"^(?:(identity)|c(\d+)(?:_(\w+))?|rotate(?:_(\w+))?|reflect_(\w+)|translate_(\w+))$")
+_AXIS = r"([\w.\-]+)"  # an axis name, or a direction tilt<polar>az<azimuth>
+_TOKEN = re.compile(rf"^(?:(identity)|c(\d+)(?:_{_AXIS})?|rotate(?:_{_AXIS})?|reflect_{_AXIS}|translate_{_AXIS})$")
 _NUMBER = r"(-?\d+(?:\.\d+)?)"
 #: Fixed elements: rot<deg>[_axis], mirror<deg>[_axis], shift<offset>_axis.
-_FIXED = re.compile(rf"^(rot|mirror){_NUMBER}(?:_(\w+))?$|^shift{_NUMBER}_(\w+)$")
+_FIXED = re.compile(rf"^(rot|mirror){_NUMBER}(?:_{_AXIS})?$|^shift{_NUMBER}_{_AXIS}$")
+#: A direction on the sphere: polar angle from the frame's rotation axis, azimuth in its plane.
+_DIRECTION = re.compile(rf"^tilt{_NUMBER}az{_NUMBER}$")
 
 #: The paper's row order; the report sorts rows by this and puts anything else after.
 PAPER_ORDER = (
@@ -72,6 +87,11 @@ class Token:
     or a fixed ``angle`` (radians), or neither (a uniformly random angle). A reflection
     negates ``axis``, or with an ``angle`` mirrors across the line at that angle in the plane
     about ``axis``. A translation has a fixed ``offset``, or none (a random one).
+
+    ``direction`` (a unit vector in frame coordinates) replaces ``axis`` for a token named
+    about a direction on the sphere: the axis of a rotation, the normal of a ``reflect``, the
+    line of a translation; a ``mirror<deg>`` or rotation about it is the frame-axis token
+    conjugated by ``tilt`` (the smallest rotation taking the rotation axis to the direction).
     """
 
     op: str
@@ -80,6 +100,13 @@ class Token:
     name: str = ""
     angle: float | None = None
     offset: float | None = None
+    direction: tuple[float, ...] | None = None
+    tilt: tuple[tuple[float, ...], ...] | None = None
+
+    @property
+    def axis_name(self) -> str:
+        """What the token acts along, as its spec names it: ``x``, or ``tilt90az45``."""
+        return self.name.rpartition("_")[2]
 
 
 @dataclass(frozen=True)
@@ -138,6 +165,9 @@ class Transform:
                     raise TransformError(f"{self.spec}: translation needs each trajectory's starting anchor position")
                 o = self.schema.frame.origin_vector
                 start = np.einsum("nij,nj->ni", R, anchor0 - o) + o + b
+                if tok.direction is not None:
+                    b = b + _wrapped_step(self.schema.frame, np.asarray(tok.direction), start, rng, tok.offset)
+                    continue
                 step = np.zeros((n, d))
                 step[:, tok.axis] = _wrapped_offset(self.schema.frame, tok.axis, start[:, tok.axis], rng, tok.offset)
                 b = b + step
@@ -155,6 +185,8 @@ def _is_identity(tok: Token, frame: Frame) -> bool:
         if tok.order == 1:
             return True
         return tok.angle is not None and np.isclose(np.cos(tok.angle), 1.0, rtol=0.0, atol=1e-15)
+    if tok.op == "translate" and tok.offset is not None and tok.direction is not None:
+        return tok.offset == 0.0
     if tok.op == "translate" and tok.offset is not None:
         lo, hi = frame.bounds[frame.axes[tok.axis]]
         return bool(np.isclose(np.mod(tok.offset, hi - lo), 0.0, atol=1e-12))
@@ -171,7 +203,32 @@ def _wrapped_offset(frame: Frame, axis: int, start: np.ndarray, rng: np.random.G
     return wrapped - start
 
 
+def _wrapped_step(frame: Frame, u: np.ndarray, start: np.ndarray, rng: np.random.Generator,
+                  offset: float | None) -> np.ndarray:
+    """The step along the unit direction ``u``: ``offset`` (random in [-L, L] if None, L the
+    shortest width of the box along ``u``, so that along an axis it is the axis's own [-W, W]),
+    then every bounded coordinate wrapped into its bounds. Wrapping keeps starts that are uniform
+    in the box uniform, as for the axis translations: the test stays one of the dynamics."""
+    moving = [i for i in range(frame.dim) if abs(u[i]) > 1e-12]
+    widths = [(frame.bounds[frame.axes[i]][1] - frame.bounds[frame.axes[i]][0]) / abs(u[i]) for i in moving]
+    n = start.shape[0]
+    length = min(widths)
+    delta = rng.uniform(-length, length, size=n) if offset is None else np.full(n, offset)
+    moved = start + delta[:, None] * u[None, :]
+    for i in moving:
+        lo, hi = frame.bounds[frame.axes[i]]
+        moved[:, i] = lo + np.mod(moved[:, i] - lo, hi - lo)
+    return moved - start
+
+
 def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) -> np.ndarray:
+    if tok.direction is not None and tok.op == "reflect" and tok.tilt is None:
+        u = np.asarray(tok.direction)
+        return np.broadcast_to(np.eye(d) - 2.0 * np.outer(u, u), (n, d, d)).copy()
+    if tok.tilt is not None:
+        Q = np.asarray(tok.tilt)
+        G = _linear(Token(tok.op, frame.axes.index(frame.rotation_axis), tok.order, tok.name, tok.angle), n, d, frame, rng)
+        return np.einsum("ij,njk,lk->nil", Q, G, Q)
     if tok.op == "reflect" and tok.angle is not None:
         # Across the line at angle phi: rotate by -phi, negate the second in-plane axis, rotate back.
         i, j = (0, 1) if d == 2 else PLANE_AXES[tok.axis]
@@ -225,7 +282,7 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
             raise TransformError(
                 f"unknown transform {part!r} in {spec!r}; use identity, c<n>[_axis], rotate[_axis], "
                 "reflect_<axis>, translate_<axis>, rot<deg>[_axis], mirror<deg>[_axis] or shift<offset>_<axis>, "
-                "joined with '+'"
+                "joined with '+' (in 3d an axis may be a direction, tilt<polar>az<azimuth>)"
             )
         ident, order, c_axis, r_axis, refl_axis, trans_axis = m.groups()
         if ident:
@@ -234,11 +291,15 @@ def parse_transform(spec: str, schema: Schema) -> Transform:
             n = int(order)
             if n < 1:
                 raise TransformError(f"{part!r}: a Cn rotation needs n >= 1")
-            tokens.append(Token("rotate", _rotation_axis(part, c_axis, frame), n, name=part))
+            tokens.append(_about(Token("rotate", None, n, name=part), c_axis, frame))
         elif part.startswith("rotate"):
-            tokens.append(Token("rotate", _rotation_axis(part, r_axis, frame), name=part))
+            tokens.append(_about(Token("rotate", None, name=part), r_axis, frame))
+        elif refl_axis is not None and _DIRECTION.match(refl_axis):
+            tokens.append(Token("reflect", name=part, direction=direction(part, refl_axis, frame)))
         elif refl_axis is not None:
             tokens.append(Token("reflect", _in_frame(part, refl_axis, frame), name=part))
+        elif _DIRECTION.match(trans_axis):
+            tokens.append(_translation_along(part, trans_axis, frame))
         else:
             tokens.append(Token("translate", _translation_axis(part, trans_axis, frame), name=part))
     for f in schema.acted_fields:
@@ -264,13 +325,74 @@ def _fixed_token(part: str, m: re.Match, frame: Frame) -> Token:
     """A rot<deg>, mirror<deg> or shift<offset> token (already matched by ``_FIXED``)."""
     kind, degrees, axis, offset, shift_axis = m.groups()
     if offset is not None:
+        if _DIRECTION.match(shift_axis):
+            return _translation_along(part, shift_axis, frame, float(offset))
         return Token("translate", _translation_axis(part, shift_axis, frame), name=part, offset=float(offset))
     if frame.dim == 1:
         raise TransformError(f"{part!r}: a 1d frame (axis {frame.axes[0]}) has no rotations or mirror lines; "
                              "use reflect_ or shift<offset>_")
     angle = np.deg2rad(float(degrees))
     op = "rotate" if kind == "rot" else "reflect"
-    return Token(op, _rotation_axis(part, axis, frame), name=part, angle=float(angle))
+    return _about(Token(op, None, name=part, angle=float(angle)), axis, frame)
+
+
+def _about(tok: Token, axis: str | None, frame: Frame) -> Token:
+    """A rotation or plane mirror ``tok`` about a frame axis, or about a direction (then the
+    frame-axis token conjugated by the direction's tilt)."""
+    if axis is not None and _DIRECTION.match(axis):
+        u = direction(tok.name, axis, frame)
+        return replace(tok, direction=u, tilt=tuple(map(tuple, tilt_matrix(axis, frame))))
+    return replace(tok, axis=_rotation_axis(tok.name, axis, frame))
+
+
+def _translation_along(part: str, text: str, frame: Frame, offset: float | None = None) -> Token:
+    u = direction(part, text, frame)
+    for i, c in enumerate(u):
+        name = frame.axes[i]
+        if abs(c) > 1e-12 and name not in frame.bounds:
+            raise TransformError(f"{part!r} moves along {name}, and needs domain bounds for it: "
+                                 f"add schema.frame.bounds.{name}: [low, high]")
+    if frame.anchor is None:
+        raise TransformError(
+            f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
+        )
+    return Token("translate", name=part, offset=offset, direction=u)
+
+
+def direction_angles(text: str) -> tuple[float, float]:
+    """``tilt<polar>az<azimuth>`` as (polar, azimuth) in degrees."""
+    m = _DIRECTION.match(text)
+    if m is None:
+        raise TransformError(f"{text!r} is not a direction; write tilt<polar>az<azimuth> (degrees)")
+    return float(m.group(1)), float(m.group(2))
+
+
+def direction(part: str, text: str, frame: Frame) -> tuple[float, ...]:
+    """The unit vector (frame coordinates) that ``tilt<polar>az<azimuth>`` names."""
+    if frame.dim != 3:
+        raise TransformError(f"{part!r}: a direction on the sphere needs a 3d frame; a {frame.dim}d frame names "
+                             "its rotations and mirror lines by angle alone (rot<deg>, mirror<deg>)")
+    polar, azimuth = np.deg2rad(direction_angles(text))
+    k = frame.axes.index(frame.rotation_axis)
+    i, j = PLANE_AXES[k]
+    u = np.zeros(3)
+    u[k], u[i], u[j] = np.cos(polar), np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth)
+    u[np.abs(u) < 1e-12] = 0.0  # tilt90az0 is x exactly: no 6e-17 of z to wrap
+    return tuple(float(c) for c in u)
+
+
+def tilt_matrix(text: str, frame: Frame) -> np.ndarray:
+    """The smallest rotation that takes the frame's rotation axis to the direction ``text``:
+    turn the plane by the azimuth, tilt towards its first axis, turn back. At polar 0 it is
+    the identity, so ``mirror30_tilt0az75`` is ``mirror30_z``."""
+    polar, azimuth = np.deg2rad(direction_angles(text))
+    k = frame.axes.index(frame.rotation_axis)
+    j = PLANE_AXES[k][1]
+
+    def about(axis: int, angle: float) -> np.ndarray:
+        return rotation_matrices(np.array([angle]), 3, axis)[0]
+
+    return about(k, azimuth) @ about(j, polar) @ about(k, -azimuth)
 
 
 def _translation_axis(part: str, axis: str, frame: Frame) -> int:
