@@ -17,12 +17,18 @@ search:
   # search.n_traj does not apply) and the certificate's part (the rest), on which the cells run
   # (src/symsweep/search/split.py).
   parquet_fraction: 0.4
-  families: [mirror, rot]     # mirror lines (planes through the rotation axis in 3d), rotations about it
+  # mirror lines (planes through the rotation axis in 3d) and rotations about it; in 3d also
+  # axis (rotation axes on the sphere), normal (mirror normals) and line (translation directions),
+  # searched first, so that the circles then turn about the axis found (docs/search.md)
+  families: [mirror, rot]
   grid_deg: {mirror: 1.0, rot: 2.0}   # the profile's step on each circle (degrees)
   random_starts: 4            # starts drawn uniformly on each circle, beside the named transforms'
   alpha: 0.01                 # a minimum is proposed unless the objective's permutation test rejects it at this level
   n_perm: 200                 # permutations of that test (and of the identity's null)
   resolution: 0.5             # proposals are rounded to this (degrees): the group algebra's grid (1/720 turn)
   whole_fraction: 0.9         # a family whose profile lies below the null quantile on this much of its circle is one set
+  sphere_points: 150          # directions of the hemisphere lattice each sphere family is profiled on (~8 degrees apart)
+  sphere_starts: 6            # the profile's lowest local minima refined, beside the frame's three axes
+  named_tolerance: 2.0        # degrees: a frame axis this close to a found direction is proposed beside it
   tilts: []                   # degrees: also certify each proposal turned by these (the certificate's resolution)
   certify: true               # false: the search alone (its tables and plot), no cells

@@ -372,7 +372,13 @@ def direction(part: str, text: str, frame: Frame) -> tuple[float, ...]:
     if frame.dim != 3:
         raise TransformError(f"{part!r}: a direction on the sphere needs a 3d frame; a {frame.dim}d frame names "
                              "its rotations and mirror lines by angle alone (rot<deg>, mirror<deg>)")
-    polar, azimuth = np.deg2rad(direction_angles(text))
+    return direction_vector(*direction_angles(text), frame)
+
+
+def direction_vector(polar_deg: float, azimuth_deg: float, frame: Frame) -> tuple[float, ...]:
+    """The unit vector at ``polar_deg`` from the frame's rotation axis, towards ``azimuth_deg``
+    from the first axis of its plane."""
+    polar, azimuth = np.deg2rad(polar_deg), np.deg2rad(azimuth_deg)
     k = frame.axes.index(frame.rotation_axis)
     i, j = PLANE_AXES[k]
     u = np.zeros(3)

@@ -13,10 +13,9 @@ it proposes can become a cell under the name it was scored by:
 The rotation by a random angle (``rotate``) is the rotation family as a whole; it is scored
 as one point, and certified as one cell, so a search that finds C4 also shows SO(2) broken.
 
-Rotation axes and mirror normals off the frame's rotation axis (the sphere of 3d axes) and
-translation directions are not families here yet: the transform grammar names rotations only
-about a frame axis, and a candidate the grammar cannot name could not become a cell
-(docs/search.md, "not done").
+In 3d the circles turn about the frame's rotation axis, or about the axis the sphere search
+found (``about``, a direction ``tilt<polar>az<azimuth>``: :mod:`symsweep.search.sphere`), so a
+found continuous axis also gets its discrete orders and the mirror planes through it tested.
 """
 
 from __future__ import annotations
@@ -57,17 +56,28 @@ class Family:
         return min(d, self.period - d)
 
 
-def families(schema: Schema, names: list[str] | tuple[str, ...]) -> list[Family]:
-    """The named families for this frame; a ConfigError names what the frame cannot have."""
+#: The families on the sphere (3d frames only): :mod:`symsweep.search.sphere`.
+SPHERE = ("axis", "normal", "line")
+
+
+def families(schema: Schema, names: list[str] | tuple[str, ...], about: str | None = None) -> list[Family]:
+    """The named circle families for this frame, turning about ``about`` (a direction name) or
+    the frame's rotation axis; a ConfigError names what the frame cannot have. Sphere family
+    names are checked here and left to :func:`symsweep.search.sphere.sphere_families`."""
     frame = schema.frame
     if frame.dim < 2:
         raise ConfigError(f"search: a {frame.dim}d frame has no rotations or mirror lines to search; "
                           "name its reflections as cells instead")
-    suffix = "" if frame.dim == 2 else f"_{frame.rotation_axis}"
+    suffix = "" if frame.dim == 2 else f"_{about or frame.rotation_axis}"
     out = []
     for name in names:
+        if name in SPHERE:
+            if frame.dim != 3:
+                raise ConfigError(f"search.families: {name!r} searches directions on the sphere, which a "
+                                  f"{frame.dim}d frame does not have; use mirror and rot")
+            continue
         if name not in PERIODS:
-            raise ConfigError(f"search.families: unknown family {name!r}; pick from {', '.join(PERIODS)}")
+            raise ConfigError(f"search.families: unknown family {name!r}; pick from {', '.join([*PERIODS, *SPHERE])}")
         out.append(Family(name, PERIODS[name], suffix, NAMED_STARTS[name]))
     return out
 
@@ -75,8 +85,18 @@ def families(schema: Schema, names: list[str] | tuple[str, ...]) -> list[Family]
 def whole_spec(family: Family) -> str:
     """The random-angle cell for a family: ``rotate`` (``rotate_z`` in 3d), or all mirrors."""
     axis = family.suffix
-    return f"rotate{axis}" if family.name == "rot" else f"rotate{axis}+reflect_{_first_axis(family)}"
+    if family.name == "rot":
+        return f"rotate{axis}"
+    if turned_about(family):  # every mirror plane through a found axis
+        return f"rotate{axis}+mirror0{axis}"
+    return f"rotate{axis}+reflect_{_first_axis(family)}"
 
 
 def _first_axis(family: Family) -> str:
     return "x" if not family.suffix else {"_z": "x", "_x": "y", "_y": "z"}[family.suffix]
+
+
+def turned_about(family: Family) -> str | None:
+    """The direction a 3d circle family turns about, if it is not a frame axis."""
+    axis = family.suffix[1:]
+    return axis if axis.startswith("tilt") else None

@@ -12,16 +12,32 @@ from rich.console import Console
 
 from symsweep.data.store import atomic_path
 from symsweep.search.optimise import FamilyResult
+from symsweep.search.sphere import SphereResult, circle_points
 from symsweep.tracking import tables
 from symsweep.tracking.plots import plt
 
-HEADER = ("family", "minimum_deg", "mmd2", "perm_p", "kept", "starts")
+HEADER = ("family", "minimum", "mmd2", "perm_p", "kept", "starts")
 
 
-def minima_rows(results: list[FamilyResult]) -> list[tuple]:
-    return [(r.family.name, f"{m.deg:.2f}", f"{m.value:.3g}", f"{m.p_value:.3g}",
-             "yes" if m.p_value >= r.alpha else "no", "+".join(m.starts))
-            for r in results for m in sorted(r.minima, key=lambda m: m.deg)]
+def minima_rows(results: list[FamilyResult | SphereResult]) -> list[tuple]:
+    """One row per refined minimum: a circle's by its angle (degrees), a sphere's by its
+    direction's name (``z``, ``tilt0.31az122.5``), sorted along the family."""
+    rows = []
+    for r in results:
+        if isinstance(r, SphereResult):
+            found = sorted(((r.family.direction_name(np.asarray(m.u)), m) for m in r.minima), key=lambda x: x[0])
+        else:
+            found = [(f"{m.deg:.2f}", m) for m in sorted(r.minima, key=lambda m: m.deg)]
+        name = r.family.name + (r.family.suffix if isinstance(r, FamilyResult) else "")
+        rows += [(name, where, f"{m.value:.3g}", f"{m.p_value:.3g}", "yes" if m.p_value >= r.alpha else "no",
+                  "+".join(m.starts)) for where, m in found]
+    return rows
+
+
+def found_words(r: FamilyResult | SphereResult) -> str:
+    if r.whole:
+        return r.lattice or ("the whole sphere" if isinstance(r, SphereResult) else "the whole circle")
+    return r.lattice or "nothing"
 
 
 def write_search(results: list[FamilyResult], identity: tuple[float, float], transforms: list[str],
@@ -33,12 +49,19 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
           f"Identity MMD² {stat:.3g}; the permutation null's quantile (the acceptance line) {threshold:.3g}.", "",
           tables.markdown(HEADER, rows), ""]
     for r in results:
-        found = "the whole circle" if r.whole else (r.lattice or "nothing")
-        md.append(f"- {r.family.name}: {found}; proposed: {', '.join(r.proposals) or 'none'}")
+        md.append(f"- {r.family.name}: {found_words(r)}; proposed: {', '.join(r.proposals) or 'none'}")
     md += ["", f"Certified as cells (Holm over all of them): {', '.join(transforms)}", ""]
-    profile = [(r.family.name, f"{d:g}", f"{v:.6g}") for r in results for d, v in zip(r.grid, r.values, strict=True)]
+    profile = []
+    for r in results:
+        if isinstance(r, SphereResult):
+            profile += [(r.family.name, *(f"{a:.3f}" for a in r.family.angles(u)), f"{v:.6g}")
+                        for u, v in zip(r.points, r.values, strict=True)]
+        else:
+            profile += [(r.family.name + r.family.suffix, f"{d:g}", "", f"{v:.6g}")
+                        for d, v in zip(r.grid, r.values, strict=True)]
     tables.write_files(out, {"search.md": "\n".join(md), "search.csv": tables.csv_text(HEADER, rows),
-                             "search_profile.csv": tables.csv_text(("family", "deg", "mmd2"), profile)})
+                             "search_profile.csv": tables.csv_text(("family", "deg_or_polar", "azimuth", "mmd2"),
+                                                                   profile)})
     with atomic_path(out / "search.png") as tmp:
         objective_plot(results, threshold, tmp)
     console = console or Console()
@@ -49,14 +72,20 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
     return [out / n for n in ("search.md", "search.csv", "search_profile.csv", "search.png")]
 
 
-def objective_plot(results: list[FamilyResult], threshold: float, path: Path) -> Path:
-    """One polar panel per family: the objective at each angle of the circle (a mirror line at
-    phi drawn at phi and phi + 180, the same line), the null's quantile as a dashed circle,
-    kept minima as dots. The radius is MMD, the square root of the objective, so that the
-    minima stand apart from the centre."""
+def objective_plot(results: list[FamilyResult | SphereResult], threshold: float, path: Path) -> Path:
+    """One polar panel per family. A circle: the objective at each angle (a mirror line at phi
+    drawn at phi and phi + 180, the same line), the null's quantile as a dashed circle, kept
+    minima as dots; the radius is MMD, the square root of the objective, so that the minima
+    stand apart from the centre. A sphere family: the hemisphere seen from above its pole (the
+    frame's rotation axis at the centre, the equator at the rim: radius is the polar angle),
+    each profile direction coloured by log10 MMD², those below the null's quantile ringed,
+    kept minima as red dots, an accepted circle of minima drawn through."""
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.4),
                              subplot_kw={"projection": "polar"}, squeeze=False)
     for ax, r in zip(axes[0], results, strict=True):
+        if isinstance(r, SphereResult):
+            _sphere_panel(ax, r, threshold)
+            continue
         reps = int(round(360.0 / r.family.period))
         deg = np.concatenate([r.grid + k * r.family.period for k in range(reps)] + [r.grid[:1] + 360.0])
         val = np.concatenate([r.values] * reps + [r.values[:1]])
@@ -75,3 +104,20 @@ def objective_plot(results: list[FamilyResult], threshold: float, path: Path) ->
     fig.savefig(path, dpi=90, format="png")
     plt.close(fig)
     return path
+
+
+def _sphere_panel(ax, r: SphereResult, threshold: float) -> None:
+    polar, azimuth = np.array([r.family.angles(u) for u in r.points]).T
+    shade = np.log10(np.maximum(r.values, 1e-12))
+    ax.scatter(np.deg2rad(azimuth), polar, c=shade, s=14, cmap="viridis_r")
+    below = r.values <= threshold
+    ax.scatter(np.deg2rad(azimuth[below]), polar[below], s=40, facecolors="none", edgecolors="k", lw=0.6)
+    for m in r.kept:
+        p, a = r.family.angles(np.asarray(m.u))
+        ax.plot(np.deg2rad(a), p, "o", color="C3", ms=5)
+    if r.circle is not None:
+        ring = np.array([r.family.angles(u) for u in circle_points(np.asarray(r.circle), 2.0)])
+        ax.plot(np.deg2rad(ring[:, 1]), ring[:, 0], ".", color="C3", ms=1.5)
+    ax.set_ylim(0, 90)
+    ax.set_title(f"{r.family.name}: {found_words(r)}"[:70], fontsize=8)
+    ax.tick_params(labelsize=7)

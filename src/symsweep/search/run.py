@@ -20,10 +20,20 @@ from omegaconf import DictConfig, OmegaConf
 from symsweep.data.cache import cached_json
 from symsweep.data.store import read_trajectories
 from symsweep.search.certify import certify
-from symsweep.search.families import families, whole_spec
+from symsweep.search.families import SPHERE, families, whole_spec
 from symsweep.search.objective import SummaryMMD
 from symsweep.search.optimise import FamilyResult, search_family
 from symsweep.search.outputs import write_search
+from symsweep.search.sphere import (
+    SphereFamily,
+    SphereResult,
+    search_sphere,
+    snap_direction,
+    snap_named,
+    sphere_families,
+    tilt_direction,
+    whole_sphere_spec,
+)
 from symsweep.search.split import is_recorded, split_recorded
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.sweep.systems import make_schema, resolve_source
@@ -74,9 +84,11 @@ def search_data(cfg: DictConfig):
 
 
 #: Bump when what the search computes changes: cached searches of an older scheme are redone.
-SEARCH_SCHEME = 1
+SEARCH_SCHEME = 2
 #: Settings that decide which cells run after the search, not what the search finds.
 _AFTER = ("certify", "tilts")
+
+Result = FamilyResult | SphereResult
 
 
 def run_search(cfg: DictConfig) -> SearchOutcome:
@@ -86,36 +98,48 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     check_recorded(cfg)
     s = cfg.search
     schema = make_schema(cfg.env, cfg.policy)
-    fams = families(schema, list(s.families))
+    families(schema, list(s.families))  # every name checked against the frame before any work
     source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
     key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
                         "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
     path = Path(cfg.paths.data) / "search" / str(cfg.env.name) / str(cfg.policy.name) / f"{key}.json"
 
     def make() -> dict:
-        results, stat, threshold = find(cfg, fams)
-        return {"identity": [stat, threshold], "results": [r.to_dict() for r in results]}
+        results, stat, threshold = find(cfg)
+        return {"identity": [stat, threshold], "results": [{**r.to_dict(), "about": _about_of(r)} for r in results]}
 
-    def read(saved: dict) -> tuple[list[FamilyResult], float, float]:
-        results = [FamilyResult.from_dict(d, f) for d, f in zip(saved["results"], fams, strict=True)]
+    def read(saved: dict) -> tuple[list[Result], float, float]:
+        results: list[Result] = []
+        for d in saved["results"]:
+            if d["family"] in SPHERE:
+                results.append(SphereResult.from_dict(d, SphereFamily(d["family"], schema.frame)))
+            else:
+                results.append(FamilyResult.from_dict(d, families(schema, [d["family"]], d.get("about"))[0]))
         return results, float(saved["identity"][0]), float(saved["identity"][1])
 
     results, stat, threshold = cached_json(path, make, read, "search")
     transforms = ["identity"]
     for r in results:
         if r.whole:
-            transforms.append(whole_spec(r.family))
+            transforms.append(whole_spec(r.family) if isinstance(r, FamilyResult) else whole_sphere_spec(r.family))
         transforms += [t for t in r.proposals if t not in transforms]
     for r in results:  # each family is also tested whole: SO(2) against the C4 the search found
-        if r.family.name == "rot" and whole_spec(r.family) not in transforms:
+        if isinstance(r, FamilyResult) and r.family.name == "rot" and whole_spec(r.family) not in transforms:
             transforms.append(whole_spec(r.family))
     transforms = list(dict.fromkeys(transforms + tilted(results, [float(d) for d in s.tilts])))
     files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name)
     return SearchOutcome(results, (stat, threshold), transforms, files)
 
 
-def find(cfg: DictConfig, fams: list) -> tuple[list[FamilyResult], float, float]:
-    """The search itself: the objective on the search's trajectories, minimised over ``fams``.
+def _about_of(r: Result) -> str | None:
+    """The axis a 3d circle turned about (a frame axis or a direction), for the cache."""
+    return r.family.suffix[1:] or None if isinstance(r, FamilyResult) else None
+
+
+def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
+    """The search itself: the objective on the search's trajectories, minimised over each family
+    of ``search.families``. The sphere families run first; the circles then turn about the axis
+    the ``axis`` family found (its best kept minimum), or about the frame's rotation axis.
     Returns each family's result, the identity's MMD² and the null quantile."""
     s = cfg.search
     trajs, schema = search_data(cfg)
@@ -125,15 +149,31 @@ def find(cfg: DictConfig, fams: list) -> tuple[list[FamilyResult], float, float]
     log.info("search: %d trajectories; identity MMD² %.3g, null %.0f%% quantile %.3g", objective.n_traj, stat,
              100 * (1 - float(s.alpha)), threshold)
     grid = {k: float(v) for k, v in plain(s.grid_deg).items()}
-    results = []
+    names = list(s.families)
+    results: list[Result] = []
     rng = rng_for(int(cfg.seed), "search", "starts")
+    p_value = lambda spec: objective.p_value(spec, int(s.n_perm))  # noqa: E731
+    axis = None
     with progress_bar() as bar:
-        for fam in fams:
+        for fam in sphere_families(schema.frame, names):
+            n = int(s.sphere_points)
+            task = bar.add_task(f"search {fam.name}", total=n + 60 * (3 + int(s.sphere_starts)))
+            result = search_sphere(objective, p_value, fam, n, int(s.sphere_starts), threshold, float(s.alpha),
+                                   float(s.resolution), float(s.named_tolerance), float(s.whole_fraction),
+                                   on_eval=lambda t=task: bar.advance(t))
+            results.append(result)
+            if fam.name == "axis" and not result.whole and result.best() is not None:
+                best = snap_named(fam, result.best(), float(s.named_tolerance))
+                axis = fam.direction_name(snap_direction(fam, best, float(s.resolution)))
+            log.info("search %s: minima %s; %s", fam.name,
+                     ", ".join(f"{fam.direction_name(np.asarray(m.u))} (p={m.p_value:.2g})" for m in result.minima)
+                     or "none", "the whole sphere" if result.whole else (result.lattice or "nothing kept"))
+        for fam in families(schema, names, axis):
             step = grid.get(fam.name, 2.0)
-            task = bar.add_task(f"search {fam.name}", total=int(fam.period / step) + 40)
-            result = search_family(objective, lambda spec: objective.p_value(spec, int(s.n_perm)), fam, step,
-                                   int(s.random_starts), rng, threshold, float(s.alpha), float(s.resolution),
-                                   float(s.whole_fraction), on_eval=lambda t=task: bar.advance(t))
+            task = bar.add_task(f"search {fam.name}{fam.suffix}", total=int(fam.period / step) + 40)
+            result = search_family(objective, p_value, fam, step, int(s.random_starts), rng, threshold,
+                                   float(s.alpha), float(s.resolution), float(s.whole_fraction),
+                                   on_eval=lambda t=task: bar.advance(t))
             results.append(result)
             log.info("search %s: minima %s; %s", fam.name,
                      ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
@@ -141,13 +181,23 @@ def find(cfg: DictConfig, fams: list) -> tuple[list[FamilyResult], float, float]
     return results, stat, threshold
 
 
-def tilted(results: list[FamilyResult], tilts: list[float]) -> list[str]:
-    """The resolution cells: each proposed element turned by each ``tilt`` (degrees), each once."""
+def tilted(results: list[Result], tilts: list[float]) -> list[str]:
+    """The resolution cells: each proposed element turned by each ``tilt`` (degrees), each once.
+    A circle's point moves along its circle; a direction on the sphere is tilted by the angle
+    away from where it points (towards azimuth 0 for a frame axis), and a whole family (a
+    composed set) is not tilted."""
     out = []
     for r in results:
+        if r.whole:  # a set: a tilted member is a member
+            continue
         for spec in r.proposals:
-            deg = float(spec[len(r.family.name):].split("_")[0])
-            out += [r.family.spec(deg + t) for t in tilts]
+            if "+" in spec:
+                continue
+            if isinstance(r, FamilyResult):
+                deg = float(spec[len(r.family.name):].split("_")[0])
+                out += [r.family.spec(deg + t) for t in tilts]
+            else:
+                out += [r.family.spec(tilt_direction(r.family, spec, t)) for t in tilts]
     return list(dict.fromkeys(out))
 
 
