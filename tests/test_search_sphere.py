@@ -174,3 +174,25 @@ def test_lines_that_span_space_are_every_translation():
                          [SphereMinimum(tuple(fam.vector(90.0, a)), 0.0, 0.5, ("named",)) for a in (0.0, 90.0)], 0.01)
     read_sphere(plane, lambda u: 0.0, 0.5, 2.0, 0.9)
     assert not plane.whole and plane.proposals == ["translate_x+translate_y"]
+
+
+def test_tilts_turn_a_found_axis_and_the_resolution_names_the_smallest_rejected():
+    from types import SimpleNamespace
+
+    from symsweep.search.outputs import resolution_rows
+    from symsweep.search.run import tilted_pairs
+
+    fam = SphereFamily("axis", FRAME)
+    found = SphereResult(fam, np.zeros((0, 3)), np.zeros(0), 1.0, [], 0.01, proposals=["rotate_z"])
+    whole = SphereResult(SphereFamily("line", FRAME), np.zeros((0, 3)), np.zeros(0), 1.0, [], 0.01, whole=True,
+                         proposals=["translate_x"])
+    pairs = tilted_pairs([found, whole], [2.0, 10.0])
+    assert pairs == [("rotate_z", 2.0, "rotate_tilt2az0"), ("rotate_z", 10.0, "rotate_tilt10az0")]
+    rows = [SimpleNamespace(transform=t, verdict=v, best_answer=b) for t, v, b in (
+        ("rotate_z", "symmetric", True), ("rotate_tilt2az0", "inconclusive", True),
+        ("rotate_tilt10az0", "confounded", False), ("rotate_tilt10az0@intervened", "asymmetric", True))]
+    body = resolution_rows(pairs, rows)
+    assert [r[4] for r in body] == ["inconclusive", "asymmetric"] and {r[5] for r in body} == {"10"}
+    rows[1].verdict = "symmetric"
+    rows[3].verdict = "symmetric"
+    assert resolution_rows(pairs, rows)[0][5] == "none up to 10"

@@ -121,3 +121,31 @@ def _sphere_panel(ax, r: SphereResult, threshold: float) -> None:
     ax.set_ylim(0, 90)
     ax.set_title(f"{r.family.name}: {found_words(r)}"[:70], fontsize=8)
     ax.tick_params(labelsize=7)
+
+
+RESOLUTION_HEADER = ("element", "verdict", "tilt_deg", "tilted", "tilted_verdict", "smallest_rejected_deg")
+
+
+def resolution_rows(pairs: list[tuple[str, float, str]], rows) -> list[tuple]:
+    """Each certified-or-not proposal beside its tilted cells' verdicts (each transform's best
+    answer, ``@intervened`` where the observational cell was confounded), and the smallest tilt
+    the certificate rejects ("asymmetric"): what the certificate tells apart from the element."""
+    verdict = {r.transform.partition("@")[0]: r.verdict for r in rows if r.best_answer}
+    out = []
+    for element in dict.fromkeys(p for p, _, _ in pairs):
+        mine = sorted((t, spec) for p, t, spec in pairs if p == element)
+        rejected = [t for t, spec in mine if verdict.get(spec) == "asymmetric"]
+        smallest = f"{min(rejected, key=abs):g}" if rejected else f"none up to {max(abs(t) for t, _ in mine):g}"
+        out += [(element, verdict.get(element, "?"), f"{t:g}", spec, verdict.get(spec, "?"), smallest) for t, spec in mine]
+    return out
+
+
+def write_resolution(pairs: list[tuple[str, float, str]], rows, out: Path, console: Console | None = None) -> Path:
+    """``resolution.{md,csv}``: :func:`resolution_rows` as tables, and printed."""
+    body = resolution_rows(pairs, rows)
+    md = ["# Resolution", "", "Each proposed element beside the cells of it tilted by each angle (search.tilts), "
+          "decided in the same Holm family; the last column is the smallest tilt that reads asymmetric.", "",
+          tables.markdown(RESOLUTION_HEADER, body), ""]
+    tables.write_files(out, {"resolution.md": "\n".join(md), "resolution.csv": tables.csv_text(RESOLUTION_HEADER, body)})
+    (console or Console()).print(tables.rich("search: what the certificate tells apart", RESOLUTION_HEADER, body))
+    return out / "resolution.md"

@@ -23,7 +23,7 @@ from symsweep.search.certify import certify
 from symsweep.search.families import SPHERE, families, whole_spec
 from symsweep.search.objective import SummaryMMD
 from symsweep.search.optimise import FamilyResult, search_family
-from symsweep.search.outputs import write_search
+from symsweep.search.outputs import write_resolution, write_search
 from symsweep.search.sphere import (
     SphereFamily,
     SphereResult,
@@ -181,24 +181,29 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
     return results, stat, threshold
 
 
-def tilted(results: list[Result], tilts: list[float]) -> list[str]:
-    """The resolution cells: each proposed element turned by each ``tilt`` (degrees), each once.
-    A circle's point moves along its circle; a direction on the sphere is tilted by the angle
-    away from where it points (towards azimuth 0 for a frame axis), and a whole family (a
-    composed set) is not tilted."""
+def tilted_pairs(results: list[Result], tilts: list[float]) -> list[tuple[str, float, str]]:
+    """The resolution cells as (proposal, tilt, tilted spec): each proposed element turned by
+    each ``tilt`` (degrees). A circle's point moves along its circle; a direction on the sphere
+    is tilted by the angle away from where it points (towards azimuth 0 for a frame axis); a
+    set (a composed family, or a family read whole) is not tilted: a tilted member is a member."""
     out = []
     for r in results:
-        if r.whole:  # a set: a tilted member is a member
+        if r.whole:
             continue
         for spec in r.proposals:
             if "+" in spec:
                 continue
-            if isinstance(r, FamilyResult):
-                deg = float(spec[len(r.family.name):].split("_")[0])
-                out += [r.family.spec(deg + t) for t in tilts]
-            else:
-                out += [r.family.spec(tilt_direction(r.family, spec, t)) for t in tilts]
-    return list(dict.fromkeys(out))
+            for t in tilts:
+                if isinstance(r, FamilyResult):
+                    out.append((spec, t, r.family.spec(float(spec[len(r.family.name):].split("_")[0]) + t)))
+                else:
+                    out.append((spec, t, r.family.spec(tilt_direction(r.family, spec, t))))
+    return out
+
+
+def tilted(results: list[Result], tilts: list[float]) -> list[str]:
+    """The resolution cells' specs, each once."""
+    return list(dict.fromkeys(spec for _, _, spec in tilted_pairs(results, tilts)))
 
 
 def search(cfg: DictConfig) -> SearchOutcome:
@@ -207,4 +212,7 @@ def search(cfg: DictConfig) -> SearchOutcome:
     if bool(cfg.search.certify):
         params = {f"search.{k}": v for k, v in plain(cfg.search).items()}
         outcome.parent_id, outcome.rows = certify(cfg, outcome.transforms, params, outcome.files)
+        pairs = tilted_pairs(outcome.results, [float(d) for d in cfg.search.tilts])
+        if pairs:
+            write_resolution(pairs, outcome.rows, Path(cfg.paths.outputs) / cfg.experiment_name)
     return outcome

@@ -1,0 +1,16 @@
+# @package _global_
+# The PyBullet pusher's physics, random policy: its group is D4 of the pen (walls perpendicular
+# to x and y about the arm's base). The search must find the mirror lines at 0, 45, 90 and 135
+# degrees (within 1) and the quarter turn, and nothing else; SO(2) (rotate) reads asymmetric
+# because the walls break it.
+#   python -m symsweep.search +experiment=search_pusher
+defaults:
+  - override /env: pusher
+  - override /policy: random_pusher
+  - override /hydra/launcher: local
+
+experiment_name: search_pusher
+data:
+  n_traj: 10000           # the certificate's: the pusher sweep's size, so its cells are the sweep's (reused)
+search:
+  n_traj: 6000            # the search's own, from an independent stream
