@@ -24,7 +24,7 @@ The search of one family:
 2. **Starts**: the frame's named axes, and the profile's lowest local minima (at most
    ``search.sphere_starts``). Each is refined by Nelder-Mead in the tangent plane at the start
    (the exponential map, so no pole of the angles is in the way): roughly, and to 0.05° where
-   the rough descent ends near the null (ROUGH_EVALS, FINE_EVALS, PROMISING).
+   the rough descent ends just above the null (ROUGH_EVALS, FINE_EVALS, PROMISING).
 3. **Acceptance**: as on the circles, a refined minimum is kept unless the objective's
    permutation test rejects it at ``search.alpha``.
 4. **Sets**: kept minima that lie on one great circle (two already name one), spread along
@@ -56,8 +56,8 @@ CIRCLE_WORDS = {"axis": "axes perpendicular to", "normal": "normals perpendicula
 #: The step (degrees) at which an accepted circle's objective is checked along its length.
 CIRCLE_STEP = 5.0
 #: Evaluations of a start's rough descent, and of the fine one that follows where the rough one
-#: ended within ``PROMISING`` times the null's quantile (elsewhere the permutation test rejects
-#: the minimum anyway, and polishing it would only spend the search's budget).
+#: ended above the null's quantile but within ``PROMISING`` times it (below it the point already
+#: reads as a symmetry; far above it the permutation test rejects the minimum anyway).
 ROUGH_EVALS, FINE_EVALS, PROMISING = 20, 40, 4.0
 
 
@@ -277,7 +277,10 @@ def search_sphere(objective: Callable[[str], float], p_value: Callable[[str], fl
     for u0, origin in starts:
         res = _refine(f, u0, step / 2, ROUGH_EVALS)
         u = exp_map(u0, res.x)
-        if res.fun <= PROMISING * threshold:  # only a basin that may reach the null is refined to 0.05°
+        # Refined to 0.05° only where the rough descent ended above the null's quantile but near
+        # it: below it, the point already reads as a symmetry (and where the valley is a set,
+        # refining would only rank the null's noise along it); far above it, the test rejects.
+        if threshold < res.fun <= PROMISING * threshold:
             res = _refine(f, u, step / 8, FINE_EVALS)
             u = exp_map(u, res.x)
         same = next((i for i, m in enumerate(minima) if angle_between(np.asarray(m.u), u) <= 0.5), None)
