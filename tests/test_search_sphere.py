@@ -13,7 +13,8 @@ import pytest
 
 from symsweep.data.trajectories import Trajectories
 from symsweep.schema.fields import Field, Frame, Schema
-from symsweep.schema.transforms import direction_vector, parse_transform
+from symsweep.schema.geometry import direction_vector
+from symsweep.schema.transforms import parse_transform
 from symsweep.search.families import families
 from symsweep.search.objective import SummaryMMD
 from symsweep.search.sphere import (

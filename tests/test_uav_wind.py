@@ -16,7 +16,7 @@ from gymnasium.utils.env_checker import check_env
 
 import symsweep.envs  # noqa: F401 - registers the env IDs
 from symsweep.envs.uav_wind import UAVState, UAVWindSim
-from symsweep.schema.transforms import rotation_matrices
+from symsweep.schema.geometry import rotation_matrices
 from tests.helpers.cli import ONE_SPLIT
 
 STEPS = 150

@@ -48,6 +48,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from symsweep.schema.fields import PLANE_AXES, Frame, Schema
+from symsweep.schema.geometry import DIRECTION as _DIRECTION
+from symsweep.schema.geometry import direction, rotation_matrices, tilt_matrix, wrapped_step
 from symsweep.util.errors import TransformError
 
 _AXIS = r"([\w.\-]+)"  # an axis name, or a direction tilt<polar>az<azimuth>
@@ -55,8 +57,6 @@ _TOKEN = re.compile(rf"^(?:(identity)|c(\d+)(?:_{_AXIS})?|rotate(?:_{_AXIS})?|re
 _NUMBER = r"(-?\d+(?:\.\d+)?)"
 #: Fixed elements: rot<deg>[_axis], mirror<deg>[_axis], shift<offset>_axis.
 _FIXED = re.compile(rf"^(rot|mirror){_NUMBER}(?:_{_AXIS})?$|^shift{_NUMBER}_{_AXIS}$")
-#: A direction on the sphere: polar angle from the frame's rotation axis, azimuth in its plane.
-_DIRECTION = re.compile(rf"^tilt{_NUMBER}az{_NUMBER}$")
 
 #: The paper's row order; the report sorts rows by this and puts anything else after.
 PAPER_ORDER = (
@@ -166,7 +166,7 @@ class Transform:
                 o = self.schema.frame.origin_vector
                 start = np.einsum("nij,nj->ni", R, anchor0 - o) + o + b
                 if tok.direction is not None:
-                    b = b + _wrapped_step(self.schema.frame, np.asarray(tok.direction), start, rng, tok.offset)
+                    b = b + wrapped_step(self.schema.frame, np.asarray(tok.direction), start, rng, tok.offset)
                     continue
                 step = np.zeros((n, d))
                 step[:, tok.axis] = _wrapped_offset(self.schema.frame, tok.axis, start[:, tok.axis], rng, tok.offset)
@@ -203,24 +203,6 @@ def _wrapped_offset(frame: Frame, axis: int, start: np.ndarray, rng: np.random.G
     return wrapped - start
 
 
-def _wrapped_step(frame: Frame, u: np.ndarray, start: np.ndarray, rng: np.random.Generator,
-                  offset: float | None) -> np.ndarray:
-    """The step along the unit direction ``u``: ``offset`` (random in [-L, L] if None, L the
-    shortest width of the box along ``u``, so that along an axis it is the axis's own [-W, W]),
-    then every bounded coordinate wrapped into its bounds. Wrapping keeps starts that are uniform
-    in the box uniform, as for the axis translations: the test stays one of the dynamics."""
-    moving = [i for i in range(frame.dim) if abs(u[i]) > 1e-12]
-    widths = [(frame.bounds[frame.axes[i]][1] - frame.bounds[frame.axes[i]][0]) / abs(u[i]) for i in moving]
-    n = start.shape[0]
-    length = min(widths)
-    delta = rng.uniform(-length, length, size=n) if offset is None else np.full(n, offset)
-    moved = start + delta[:, None] * u[None, :]
-    for i in moving:
-        lo, hi = frame.bounds[frame.axes[i]]
-        moved[:, i] = lo + np.mod(moved[:, i] - lo, hi - lo)
-    return moved - start
-
-
 def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) -> np.ndarray:
     if tok.direction is not None and tok.op == "reflect" and tok.tilt is None:
         u = np.asarray(tok.direction)
@@ -247,20 +229,6 @@ def _linear(tok: Token, n: int, d: int, frame: Frame, rng: np.random.Generator) 
     else:
         theta = rng.uniform(-np.pi, np.pi, size=n)
     return rotation_matrices(theta, d, tok.axis)
-
-
-def rotation_matrices(theta: np.ndarray, dim: int, axis: int | None) -> np.ndarray:
-    """Right-handed rotations by ``theta`` about ``axis`` (ignored in 2d)."""
-    c, s = np.cos(theta), np.sin(theta)
-    n = theta.shape[0]
-    if dim == 2:
-        G = np.empty((n, 2, 2))
-        G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = c, -s, s, c
-        return G
-    i, j = PLANE_AXES[axis]
-    G = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
-    G[:, i, i], G[:, i, j], G[:, j, i], G[:, j, j] = c, -s, s, c
-    return G
 
 
 def canonical_name(spec: str) -> str:
@@ -357,48 +325,6 @@ def _translation_along(part: str, text: str, frame: Frame, offset: float | None 
             f"{part!r} needs schema.frame.anchor: the point field whose start the wrapped offset keeps in bounds"
         )
     return Token("translate", name=part, offset=offset, direction=u)
-
-
-def direction_angles(text: str) -> tuple[float, float]:
-    """``tilt<polar>az<azimuth>`` as (polar, azimuth) in degrees."""
-    m = _DIRECTION.match(text)
-    if m is None:
-        raise TransformError(f"{text!r} is not a direction; write tilt<polar>az<azimuth> (degrees)")
-    return float(m.group(1)), float(m.group(2))
-
-
-def direction(part: str, text: str, frame: Frame) -> tuple[float, ...]:
-    """The unit vector (frame coordinates) that ``tilt<polar>az<azimuth>`` names."""
-    if frame.dim != 3:
-        raise TransformError(f"{part!r}: a direction on the sphere needs a 3d frame; a {frame.dim}d frame names "
-                             "its rotations and mirror lines by angle alone (rot<deg>, mirror<deg>)")
-    return direction_vector(*direction_angles(text), frame)
-
-
-def direction_vector(polar_deg: float, azimuth_deg: float, frame: Frame) -> tuple[float, ...]:
-    """The unit vector at ``polar_deg`` from the frame's rotation axis, towards ``azimuth_deg``
-    from the first axis of its plane."""
-    polar, azimuth = np.deg2rad(polar_deg), np.deg2rad(azimuth_deg)
-    k = frame.axes.index(frame.rotation_axis)
-    i, j = PLANE_AXES[k]
-    u = np.zeros(3)
-    u[k], u[i], u[j] = np.cos(polar), np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth)
-    u[np.abs(u) < 1e-12] = 0.0  # tilt90az0 is x exactly: no 6e-17 of z to wrap
-    return tuple(float(c) for c in u)
-
-
-def tilt_matrix(text: str, frame: Frame) -> np.ndarray:
-    """The smallest rotation that takes the frame's rotation axis to the direction ``text``:
-    turn the plane by the azimuth, tilt towards its first axis, turn back. At polar 0 it is
-    the identity, so ``mirror30_tilt0az75`` is ``mirror30_z``."""
-    polar, azimuth = np.deg2rad(direction_angles(text))
-    k = frame.axes.index(frame.rotation_axis)
-    j = PLANE_AXES[k][1]
-
-    def about(axis: int, angle: float) -> np.ndarray:
-        return rotation_matrices(np.array([angle]), 3, axis)[0]
-
-    return about(k, azimuth) @ about(j, polar) @ about(k, -azimuth)
 
 
 def _translation_axis(part: str, axis: str, frame: Frame) -> int:

@@ -46,7 +46,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from symsweep.schema.fields import PLANE_AXES, Frame
-from symsweep.schema.transforms import direction, direction_vector
+from symsweep.schema.geometry import direction, direction_vector
 
 #: Each sphere family's transform, with ``{}`` for the direction's name.
 TEMPLATES = {"axis": "rotate_{}", "normal": "reflect_{}", "line": "translate_{}"}
