@@ -197,3 +197,27 @@ def test_tilts_turn_a_found_axis_and_the_resolution_names_the_smallest_rejected(
     rows[1].verdict = "symmetric"
     rows[3].verdict = "symmetric"
     assert resolution_rows(pairs, rows)[0][5] == "none up to 10"
+
+
+@pytest.mark.slow
+def test_the_uav_search_finds_gravity_and_turns_its_circles_about_it(tmp_path):
+    """The search as ``python -m symsweep.search +experiment=search_uav`` runs it, at a tiny size
+    and without the certificate: the ``axis`` family finds z (within the 2° the issue asks), the
+    circles then turn about it, and the cached search reads back the same."""
+    from hydra import compose, initialize_config_dir
+
+    from symsweep.search.run import run_search
+    from symsweep.sweep.grid import config_dir
+
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        cfg = compose("search", ["+experiment=search_uav", "search.n_traj=400", "search.sphere_points=40",
+                                 "search.sphere_starts=1", "search.n_perm=40", "search.families=[axis,mirror]",
+                                 "search.grid_deg={mirror:10}", "search.certify=false", "data.rollout_workers=1",
+                                 f"paths.data={tmp_path}/data", f"paths.outputs={tmp_path}/outputs"])
+    first = run_search(cfg)
+    axis, mirror = first.results
+    assert isinstance(axis, SphereResult) and angle_between(axis.best(), np.array([0.0, 0.0, 1.0])) < 2.0
+    assert "rotate_z" in axis.proposals and mirror.family.suffix == "_z"
+    again = run_search(cfg)  # from the cache
+    assert again.transforms == first.transforms and again.results[0].minima == axis.minima
+    assert (tmp_path / "outputs" / "search_uav" / "search.png").is_file()
