@@ -368,7 +368,8 @@ def snap_direction(family: SphereFamily, u: np.ndarray, resolution: float) -> np
 
 def whole_about(family: SphereFamily, pole: np.ndarray) -> str:
     """The cell for a circle of the family about ``pole``: every mirror through the pole, or
-    every translation perpendicular to it (as random elements), or every axis in that plane."""
+    every translation perpendicular to it (as random elements). A circle of rotation axes is
+    two axes of continuous symmetry or more, which generate every rotation: the sphere whole."""
     e1, e2 = tangent_basis(pole)
     for k in range(3):  # a named pole has named axes in its plane
         if angle_between(pole, np.eye(3)[k]) == 0.0:
@@ -379,7 +380,7 @@ def whole_about(family: SphereFamily, pole: np.ndarray) -> str:
         return f"rotate_{p}+reflect_{a}"
     if family.name == "line":
         return f"translate_{a}+translate_{b}"
-    return f"rotate_{a}+rotate_{b}"
+    return whole_sphere_spec(family)
 
 
 def spec_direction(family: SphereFamily, spec: str) -> np.ndarray:
