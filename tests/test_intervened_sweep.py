@@ -83,3 +83,18 @@ def test_a_confounded_billiard_cell_is_decided_interventionally_and_not_matched(
     assert set(table) == {("billiard", "random", t) for t in ("identity", "translate_x", "translate_x@matched")}
     assert table[("billiard", "random", "translate_x@matched")]["best_answer"] == "True"
     assert "billiard/random/translate_x/seed0: confounded" in off.stdout and ", reused)" in off.stdout
+
+
+def test_a_rerun_records_the_share_it_was_tested_at(workdir):
+    """With ``data.max_traj`` set, a raw cell tests at its first look's share of the level (½),
+    and its ``@intervened`` re-run at the whole level (one test at one size). The report divides
+    each run's recomputed equivalence p by the share the run records, so the re-run must record
+    its own (1), not the raw cell's: recording ½ halved the re-run's power to read symmetric (the
+    UAV's rl translate_y@intervened read inconclusive at 49.5%, trees 51.5%, by it)."""
+    overrides = [o for o in TINY if not o.startswith(("transform=", "data.max_traj"))]
+    r = run_cli(["-m", "symsweep", *overrides, "transform=identity,translate_x", "data.max_traj=1200", "-m"], workdir)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    cells = _cells(workdir, _parent(workdir))
+    assert cells["translate_x"].data.tags["symsweep.verdict"] == "confounded"
+    assert cells["translate_x"].data.metrics["look_share"] == 0.5
+    assert cells["translate_x@intervened"].data.metrics["look_share"] == 1.0

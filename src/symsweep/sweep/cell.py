@@ -235,7 +235,10 @@ def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled
                         "seed": spec.seed, "n_traj": data.trajs.n_traj, **planned.params, "test.mode": test.mode,
                         **(extra_params or {})},
                # interventional modes: how the transformed starts fared (stages/intervene)
-               metrics=dict(data.trajs.meta.get("starts") or {}) | {"look_share": spec.test.look_share},
+               # the share of the level this run's p-values were tested at: a re-run's own (1), or
+               # the deciding look's; the report divides the recomputed equivalence p by it
+               metrics=dict(data.trajs.meta.get("starts") or {})
+               | {"look_share": (test if variant else spec.test).look_share},
                # the data the verdict was decided on, when a larger look decided it
                tags={DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]} if spec is not planned else None)
         run.log_datasets(inputs)
