@@ -99,7 +99,9 @@ def objective_plot(results: list[FamilyResult | SphereResult], threshold: float,
         ax.set_title(f"{r.family.name}: " + ("whole circle" if r.whole else (r.lattice or "no minimum kept")),
                      fontsize=9)
         ax.tick_params(labelsize=7)
-    axes[0][0].legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
+    circles = [ax for ax, r in zip(axes[0], results, strict=True) if not isinstance(r, SphereResult)]
+    if circles:  # a sphere panel has no line to name
+        circles[0].legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
     fig.tight_layout()
     fig.savefig(path, dpi=90, format="png")
     plt.close(fig)
