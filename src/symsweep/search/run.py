@@ -133,7 +133,9 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
 
 def _about_of(r: Result) -> str | None:
     """The axis a 3d circle turned about (a frame axis or a direction), for the cache."""
-    return r.family.suffix[1:] or None if isinstance(r, FamilyResult) else None
+    if isinstance(r, FamilyResult):
+        return r.family.suffix[1:] or None
+    return None
 
 
 def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
