@@ -47,7 +47,7 @@ class Family:
         """The transform spec of the point at ``deg``: ``mirror31.8``, ``rot90_z``. Rounded to
         ``decimals`` (the grammar's numbers are decimals), with trailing zeros dropped."""
         value = round(float(deg) % self.period, decimals) % self.period
-        text = f"{value:.{decimals}f}".rstrip("0").rstrip(".")
+        text = decimal_text(value, decimals)
         return f"{self.name}{text}{self.suffix}"
 
     def distance(self, a: float, b: float) -> float:
@@ -58,6 +58,11 @@ class Family:
 
 #: The families on the sphere (3d frames only): :mod:`symsweep.search.sphere`.
 SPHERE = ("axis", "normal", "line")
+
+
+def decimal_text(value: float, decimals: int) -> str:
+    """A number as the grammar names it: ``decimals`` places, trailing zeros dropped (30, 30.5)."""
+    return f"{value:.{decimals}f}".rstrip("0").rstrip(".")
 
 
 def families(schema: Schema, names: list[str] | tuple[str, ...], about: str | None = None) -> list[Family]:

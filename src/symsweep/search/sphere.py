@@ -47,6 +47,7 @@ from scipy.optimize import minimize
 
 from symsweep.schema.fields import PLANE_AXES, Frame
 from symsweep.schema.geometry import direction, direction_vector
+from symsweep.search.families import decimal_text
 
 #: Each sphere family's transform, with ``{}`` for the direction's name.
 TEMPLATES = {"axis": "rotate_{}", "normal": "reflect_{}", "line": "translate_{}"}
@@ -97,7 +98,7 @@ class SphereFamily:
             i, j = PLANE_AXES[self._k]
             if azimuth in (0.0, 90.0):
                 return self.frame.axes[i if azimuth == 0.0 else j]
-        return f"tilt{_num(polar, decimals)}az{_num(azimuth, decimals)}"
+        return f"tilt{decimal_text(polar, decimals)}az{decimal_text(azimuth, decimals)}"
 
     def spec(self, u: np.ndarray, decimals: int = 2) -> str:
         return TEMPLATES[self.name].format(self.direction_name(u, decimals))
@@ -108,10 +109,6 @@ class SphereFamily:
     def named(self) -> list[np.ndarray]:
         """The frame's axes, the starts every search of this family tries."""
         return [np.eye(3)[i] for i in range(3)]
-
-
-def _num(value: float, decimals: int) -> str:
-    return f"{value:.{decimals}f}".rstrip("0").rstrip(".")
 
 
 def angle_between(u: np.ndarray, v: np.ndarray) -> float:
