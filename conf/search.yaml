@@ -21,8 +21,15 @@ search:
   # axis (rotation axes on the sphere), normal (mirror normals) and line (translation directions),
   # searched first, so that the circles then turn about the axis found (docs/search.md)
   families: [mirror, rot]
+  # What is minimised: mmd (a kernel distance between the summaries of tau and g.tau; cheap, and
+  # sees the bulk of their law) or trees (a fixed-budget discriminator's held-out AUC less 1/2,
+  # two fits per candidate; it sees tails, such as the pusher's walls, that the MMD does not).
+  # docs/search.md#objective
+  objective: mmd
+  trees: {max_iter: 100, max_leaf_nodes: 15, learning_rate: 0.1}   # objective=trees: its fixed budget
   grid_deg: {mirror: 1.0, rot: 2.0}   # the profile's step on each circle (degrees)
   random_starts: 4            # starts drawn uniformly on each circle, beside the named transforms'
+  profile_starts: 12          # and the circle profile's lowest local minima, at most this many
   alpha: 0.01                 # a minimum is proposed unless the objective's permutation test rejects it at this level
   n_perm: 200                 # permutations of that test (and of the identity's null)
   resolution: 0.5             # proposals are rounded to this (degrees): the group algebra's grid (1/720 turn)

@@ -44,14 +44,14 @@ DIRECTIONS = 24
 FEATURES = 256
 
 
-class SummaryMMD:
-    """MMD² between the summaries of half A and of g applied to half B, for any transform spec g.
+class Halves:
+    """The search's trajectories in two disjoint halves, A and B, as standardised summaries:
+    what every objective compares, A against g·B, so that a trajectory is never compared with
+    its own image. An objective built on it is a fixed function of g (``transformed``)."""
 
-    The Gaussian kernels are approximated by random Fourier features (Rahimi & Recht, NIPS
-    2007), ``FEATURES`` of them drawn once: MMD² is then the squared distance between the two
-    halves' mean features, linear in the number of trajectories, so the search can afford every
-    trajectory it has (the argmin's scatter shrinks with them) at every one of its evaluations.
-    """
+    #: What the objective is called in logs and tables; its value is 0 at a symmetry's level.
+    name = ""
+    unit = ""
 
     def __init__(self, trajs: Trajectories, schema: Schema, seed: int) -> None:
         if trajs.n_traj < 20:
@@ -66,20 +66,11 @@ class SummaryMMD:
         self.a, self.b = whole.select(in_a), whole.select(~in_a)
         self.anchor0 = self.b.initial(schema.anchor_columns) if schema.anchor_columns else None
         raw_a, raw_b = self._raw(self.a), self._raw(self.b)
-        pooled = np.concatenate([raw_a, raw_b])
-        self.mean = pooled.mean(axis=0)
-        std = pooled.std(axis=0)
+        self.pooled = np.concatenate([raw_a, raw_b])
+        self.mean = self.pooled.mean(axis=0)
+        std = self.pooled.std(axis=0)
         self.std = np.where(std > 0, std, 1.0)
         self.sa = (raw_a - self.mean) / self.std
-        sample = pooled[rng_for(seed, "search", "bandwidth").permutation(len(pooled))[:1000]]
-        d2 = _sq_dists((sample - self.mean) / self.std, (sample - self.mean) / self.std)
-        median = float(np.sqrt(np.median(d2[np.triu_indices(len(sample), 1)])))
-        # exp(-|x-y|^2 / (2 s^2)) = E[cos(w.x + c) cos(w.y + c)] * 2, w ~ N(0, 1/s^2), c ~ U(0, 2 pi)
-        rng = rng_for(seed, "search", "fourier")
-        scales = np.repeat([f * max(median, 1e-6) for f in BANDWIDTHS], FEATURES)
-        self.w = rng.normal(size=(pooled.shape[1], len(scales))) / scales
-        self.c = rng.uniform(0.0, 2.0 * np.pi, size=len(scales))
-        self.fa = self._features(self.sa)
         self.evaluations = 0
 
     @property
@@ -89,10 +80,6 @@ class SummaryMMD:
     def _raw(self, trajs: Trajectories) -> np.ndarray:
         x, lengths = padded_features(trajs, self.schema)
         return np.concatenate([summarise(x, lengths).astype(np.float64), support(trajs, self.schema)], axis=1)
-
-    def _features(self, z: np.ndarray) -> np.ndarray:
-        """Random Fourier features of standardised summaries: phi(x).phi(y) ~ the summed kernels."""
-        return np.cos(z @ self.w + self.c) * np.sqrt(2.0 * len(BANDWIDTHS) / self.w.shape[1])
 
     def transformed(self, spec: str | Transform) -> np.ndarray:
         """The standardised summaries of g·B. Every draw g makes comes from the same stream on
@@ -106,6 +93,44 @@ class SummaryMMD:
             cols = {c: moved.get(c, v) for c, v in self.b.columns.items()}
             raw = self._raw(Trajectories(self.b.traj_id, self.b.t, cols))
         return (raw - self.mean) / self.std
+
+    def reference(self, alpha: float, n_perm: int) -> tuple[float, float]:
+        """The identity's value and the null's ``1 - alpha`` quantile: below it, a value reads as
+        what the objective shows between two samples of one distribution (the acceptance line)."""
+        raise NotImplementedError
+
+    def p_value(self, spec: str | Transform, n_perm: int = 200) -> float:
+        """The objective's own test of "g is a symmetry" (small: the data reject it)."""
+        raise NotImplementedError
+
+
+class SummaryMMD(Halves):
+    """MMD² between the summaries of half A and of g applied to half B, for any transform spec g.
+
+    The Gaussian kernels are approximated by random Fourier features (Rahimi & Recht, NIPS
+    2007), ``FEATURES`` of them drawn once: MMD² is then the squared distance between the two
+    halves' mean features, linear in the number of trajectories, so the search can afford every
+    trajectory it has (the argmin's scatter shrinks with them) at every one of its evaluations.
+    """
+
+    name, unit = "mmd", "MMD²"
+
+    def __init__(self, trajs: Trajectories, schema: Schema, seed: int) -> None:
+        super().__init__(trajs, schema, seed)
+        pooled = self.pooled
+        sample = pooled[rng_for(seed, "search", "bandwidth").permutation(len(pooled))[:1000]]
+        d2 = _sq_dists((sample - self.mean) / self.std, (sample - self.mean) / self.std)
+        median = float(np.sqrt(np.median(d2[np.triu_indices(len(sample), 1)])))
+        # exp(-|x-y|^2 / (2 s^2)) = E[cos(w.x + c) cos(w.y + c)] * 2, w ~ N(0, 1/s^2), c ~ U(0, 2 pi)
+        rng = rng_for(seed, "search", "fourier")
+        scales = np.repeat([f * max(median, 1e-6) for f in BANDWIDTHS], FEATURES)
+        self.w = rng.normal(size=(pooled.shape[1], len(scales))) / scales
+        self.c = rng.uniform(0.0, 2.0 * np.pi, size=len(scales))
+        self.fa = self._features(self.sa)
+
+    def _features(self, z: np.ndarray) -> np.ndarray:
+        """Random Fourier features of standardised summaries: phi(x).phi(y) ~ the summed kernels."""
+        return np.cos(z @ self.w + self.c) * np.sqrt(2.0 * len(BANDWIDTHS) / self.w.shape[1])
 
     def __call__(self, spec: str | Transform) -> float:
         """MMD² between A and g·B (the squared distance of their mean features): near zero,
@@ -124,6 +149,10 @@ class SummaryMMD:
             order = rng.permutation(len(pooled))
             perms.append(_mmd(pooled[order[:na]], pooled[order[na:]]))
         return _mmd(self.fa, fb), np.array(perms)
+
+    def reference(self, alpha: float, n_perm: int) -> tuple[float, float]:
+        stat, perms = self.null("identity", n_perm)
+        return stat, float(np.quantile(perms, 1.0 - alpha))
 
     def p_value(self, spec: str | Transform, n_perm: int = 200) -> float:
         """The permutation p-value of MMD² for ``spec`` (with the +1 that keeps it valid)."""

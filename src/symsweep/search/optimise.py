@@ -6,7 +6,10 @@ For each family (a circle of transforms, :mod:`symsweep.search.families`):
    it makes the first phase of every start free.
 2. **Starts**: the named transforms' points (``reflect_y``, ``mirror45``, ... ``c4``, ``c2``),
    ``random_starts`` uniform points, and the profile's own local minima (so that no basin the
-   grid resolves is missed). Each start descends on the profile to a grid minimum; distinct
+   grid resolves is missed), its lowest ``profile_starts`` of them: a discriminator's profile
+   (``search.objective=trees``) is rough where it is high, and its noise there has minima that
+   no symmetry explains, each a refinement's cost. The default, 12, is more minima than the
+   circle has under any group of the candidate lists (C8: 7 turns besides the identity). Each start descends on the profile to a grid minimum; distinct
    grid minima are then refined by a bounded Brent search on the objective itself.
 3. **Acceptance**: a refined minimum is kept if the objective's own permutation test does not
    reject it at ``alpha`` (its MMD² is what two samples of one distribution read). This is a
@@ -100,7 +103,7 @@ def profile_minima(values: np.ndarray) -> list[int]:
 def search_family(objective: Objective, p_value: Callable[[str], float], family: Family, grid_step: float,
                   random_starts: int, rng: np.random.Generator, threshold: float, alpha: float,
                   resolution: float, whole_fraction: float = 0.9,
-                  on_eval: Callable[[], None] | None = None) -> FamilyResult:
+                  on_eval: Callable[[], None] | None = None, profile_starts: int = 12) -> FamilyResult:
     """Profile, multi-start minimisation, acceptance and the set read-off for one family."""
     def f(deg: float) -> float:
         value = objective(family.spec(deg))
@@ -116,7 +119,8 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
         return FamilyResult(family, grid, values, threshold, [], alpha, whole=True)
     starts: dict[int, list[str]] = {}
     points = [(d, "named") for d in family.named] + [(d, "random") for d in rng.uniform(0, family.period, random_starts)]
-    points += [(grid[i], "profile") for i in profile_minima(values)]
+    lowest = sorted(profile_minima(values), key=lambda i: values[i])[:profile_starts]
+    points += [(grid[i], "profile") for i in sorted(lowest)]
     for deg, origin in points:
         end = descend(values, int(round(deg / grid_step)) % len(grid))
         starts.setdefault(end, [])
@@ -126,8 +130,11 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
     for i, origins in sorted(starts.items()):
         res = minimize_scalar(f, bounds=(grid[i] - grid_step, grid[i] + grid_step), method="bounded",
                               options={"xatol": 0.05})
-        deg = float(res.x) % family.period
-        minima.append(Minimum(deg, float(res.fun), p_value(family.spec(deg)), tuple(origins)))
+        # Brent never evaluates the grid point it brackets; where the surface is a knife edge
+        # (a discriminator on walls that a 0.3 degree turn already moves), that point is the best.
+        deg, value = (float(res.x), float(res.fun)) if res.fun <= values[i] else (float(grid[i]), float(values[i]))
+        deg %= family.period
+        minima.append(Minimum(deg, value, p_value(family.spec(deg)), tuple(origins)))
     result = FamilyResult(family, grid, values, threshold, minima, alpha)
     result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step)
     result.proposals += [s for s in named_neighbours(family, [m.deg for m in result.kept], grid_step)

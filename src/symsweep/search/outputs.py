@@ -16,7 +16,7 @@ from symsweep.search.sphere import SphereResult, circle_points
 from symsweep.tracking import tables
 from symsweep.tracking.plots import plt
 
-HEADER = ("family", "minimum", "mmd2", "perm_p", "kept", "starts")
+HEADER = ("family", "minimum", "objective", "p_value", "kept", "starts")
 
 
 def minima_rows(results: list[FamilyResult | SphereResult]) -> list[tuple]:
@@ -41,12 +41,14 @@ def found_words(r: FamilyResult | SphereResult) -> str:
 
 
 def write_search(results: list[FamilyResult], identity: tuple[float, float], transforms: list[str],
-                 out: Path, console: Console | None = None) -> list[Path]:
-    """Write the search's tables and plot under ``out``; print the minima table."""
+                 out: Path, console: Console | None = None, unit: str = "MMD²") -> list[Path]:
+    """Write the search's tables and plot under ``out``; print the minima table. ``unit`` names
+    the objective's values (search.objective: MMD², or the trees' held-out AUC less ½)."""
     rows = minima_rows(results)
     stat, threshold = identity
     md = ["# Search", "",
-          f"Identity MMD² {stat:.3g}; the permutation null's quantile (the acceptance line) {threshold:.3g}.", "",
+          f"Objective: {unit}. The identity's {stat:.3g}; the null's quantile (the acceptance line) {threshold:.3g}.",
+          "",
           tables.markdown(HEADER, rows), ""]
     for r in results:
         md.append(f"- {r.family.name}: {found_words(r)}; proposed: {', '.join(r.proposals) or 'none'}")
@@ -60,10 +62,10 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
             profile += [(r.family.name + r.family.suffix, f"{d:g}", "", f"{v:.6g}")
                         for d, v in zip(r.grid, r.values, strict=True)]
     tables.write_files(out, {"search.md": "\n".join(md), "search.csv": tables.csv_text(HEADER, rows),
-                             "search_profile.csv": tables.csv_text(("family", "deg_or_polar", "azimuth", "mmd2"),
+                             "search_profile.csv": tables.csv_text(("family", "deg_or_polar", "azimuth", "objective"),
                                                                    profile)})
     with atomic_path(out / "search.png") as tmp:
-        objective_plot(results, threshold, tmp)
+        objective_plot(results, threshold, tmp, unit)
     console = console or Console()
     console.print(tables.rich("search: refined minima of the objective", HEADER, rows, right=HEADER[1:4]))
     for line in md[-(len(results) + 2):]:
@@ -72,13 +74,14 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
     return [out / n for n in ("search.md", "search.csv", "search_profile.csv", "search.png")]
 
 
-def objective_plot(results: list[FamilyResult | SphereResult], threshold: float, path: Path) -> Path:
+def objective_plot(results: list[FamilyResult | SphereResult], threshold: float, path: Path,
+                   unit: str = "MMD²") -> Path:
     """One polar panel per family. A circle: the objective at each angle (a mirror line at phi
     drawn at phi and phi + 180, the same line), the null's quantile as a dashed circle, kept
-    minima as dots; the radius is MMD, the square root of the objective, so that the minima
-    stand apart from the centre. A sphere family: the hemisphere seen from above its pole (the
+    minima as dots; the radius is the square root of the objective (MMD for MMD²), so that the
+    minima stand apart from the centre. A sphere family: the hemisphere seen from above its pole (the
     frame's rotation axis at the centre, the equator at the rim: radius is the polar angle),
-    each profile direction coloured by log10 MMD², those below the null's quantile ringed,
+    each profile direction coloured by the objective's log10, those below the null's quantile ringed,
     kept minima as red dots, an accepted circle of minima drawn through."""
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.4),
                              subplot_kw={"projection": "polar"}, squeeze=False)
@@ -89,7 +92,7 @@ def objective_plot(results: list[FamilyResult | SphereResult], threshold: float,
         reps = int(round(360.0 / r.family.period))
         deg = np.concatenate([r.grid + k * r.family.period for k in range(reps)] + [r.grid[:1] + 360.0])
         val = np.concatenate([r.values] * reps + [r.values[:1]])
-        ax.plot(np.deg2rad(deg), np.sqrt(np.maximum(val, 0.0)), lw=1.2, color="C0", label="MMD (search data)")
+        ax.plot(np.deg2rad(deg), np.sqrt(np.maximum(val, 0.0)), lw=1.2, color="C0", label=f"sqrt({unit}) (search data)")
         ring = np.linspace(0, 2 * np.pi, 361)
         ax.plot(ring, np.full_like(ring, np.sqrt(max(threshold, 0.0))), "--", color="grey", lw=0.8,
                 label="null quantile")
@@ -110,7 +113,8 @@ def objective_plot(results: list[FamilyResult | SphereResult], threshold: float,
 
 def _sphere_panel(ax, r: SphereResult, threshold: float) -> None:
     polar, azimuth = np.array([r.family.angles(u) for u in r.points]).T
-    shade = np.log10(np.maximum(r.values, 1e-12))
+    # the trees' AUC less 1/2 can read below 0 at a symmetry: floored a decade under the line
+    shade = np.log10(np.maximum(r.values, max(threshold, 1e-11) / 10.0))
     ax.scatter(np.deg2rad(azimuth), polar, c=shade, s=14, cmap="viridis_r")
     below = r.values <= threshold
     ax.scatter(np.deg2rad(azimuth[below]), polar[below], s=40, facecolors="none", edgecolors="k", lw=0.6)

@@ -21,7 +21,7 @@ from symsweep.data.cache import cached_json
 from symsweep.data.store import read_trajectories
 from symsweep.search.certify import certify
 from symsweep.search.families import SPHERE, families, whole_spec
-from symsweep.search.objective import SummaryMMD
+from symsweep.search.objective import Halves, SummaryMMD
 from symsweep.search.optimise import FamilyResult, search_family
 from symsweep.search.outputs import write_resolution, write_search
 from symsweep.search.sphere import (
@@ -35,10 +35,12 @@ from symsweep.search.sphere import (
     whole_sphere_spec,
 )
 from symsweep.search.split import is_recorded, split_recorded
+from symsweep.search.trees_objective import TreesAUC
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.sweep.systems import make_schema, resolve_source
 from symsweep.tracking.results import Row
 from symsweep.util.containers import plain
+from symsweep.util.errors import ConfigError
 from symsweep.util.progress import progress_bar
 from symsweep.util.seeding import content_hash, derive_seed, rng_for
 
@@ -50,9 +52,10 @@ class SearchOutcome:
     """The search's findings, the cells it certified, and the report's rows for them."""
 
     results: list[FamilyResult]
-    identity_null: tuple[float, float]  # the identity's MMD² and the null quantile
+    identity_null: tuple[float, float]  # the identity's objective and the null quantile
     transforms: list[str]  # every cell certified, the identity control first
     files: list[Path]
+    objective: str = "mmd"  # search.objective: what the profile's values are
     parent_id: str | None = None
     rows: list[Row] | None = None
 
@@ -85,6 +88,27 @@ def search_data(cfg: DictConfig):
 
 #: Bump when what the search computes changes: cached searches of an older scheme are redone.
 SEARCH_SCHEME = 2
+#: ``search.objective``: the kernel distance (cheap; sees the bulk of the summaries' law) or the
+#: trees' held-out AUC (a trained discriminator per candidate; sees tails such as a pen's walls).
+OBJECTIVES = {"mmd": SummaryMMD, "trees": TreesAUC}
+
+
+def check_objective(s: DictConfig) -> str:
+    """``search.objective``'s name, checked before any work."""
+    name = str(s.get("objective", "mmd"))
+    if name not in OBJECTIVES:
+        raise ConfigError(f"search.objective: unknown objective {name!r}; pick from {', '.join(OBJECTIVES)} "
+                          "(docs/search.md#objective)")
+    return name
+
+
+def make_objective(s: DictConfig, trajs, schema, seed: int) -> Halves:
+    """The objective ``search.objective`` names, on the search's trajectories."""
+    name = check_objective(s)
+    if name == "trees":
+        t = s.trees
+        return TreesAUC(trajs, schema, seed, int(t.max_iter), int(t.max_leaf_nodes), float(t.learning_rate))
+    return SummaryMMD(trajs, schema, seed)
 #: Settings that decide which cells run after the search, not what the search finds.
 _AFTER = ("certify", "tilts")
 
@@ -99,6 +123,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     s = cfg.search
     schema = make_schema(cfg.env, cfg.policy)
     families(schema, list(s.families))  # every name checked against the frame before any work
+    check_objective(s)
     source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
     key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
                         "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
@@ -106,7 +131,8 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
 
     def make() -> dict:
         results, stat, threshold = find(cfg)
-        return {"identity": [stat, threshold], "results": [{**r.to_dict(), "about": _about_of(r)} for r in results]}
+        return {"identity": [stat, threshold], "objective": check_objective(s),
+                "results": [{**r.to_dict(), "about": _about_of(r)} for r in results]}
 
     def read(saved: dict) -> tuple[list[Result], float, float]:
         results: list[Result] = []
@@ -127,8 +153,10 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
         if isinstance(r, FamilyResult) and r.family.name == "rot" and whole_spec(r.family) not in transforms:
             transforms.append(whole_spec(r.family))
     transforms = list(dict.fromkeys(transforms + tilted(results, [float(d) for d in s.tilts])))
-    files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name)
-    return SearchOutcome(results, (stat, threshold), transforms, files)
+    name = check_objective(s)
+    files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name,
+                         unit=OBJECTIVES[name].unit)
+    return SearchOutcome(results, (stat, threshold), transforms, files, objective=name)
 
 
 def _about_of(r: Result) -> str | None:
@@ -142,14 +170,13 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
     """The search itself: the objective on the search's trajectories, minimised over each family
     of ``search.families``. The sphere families run first; the circles then turn about the axis
     the ``axis`` family found (its best kept minimum), or about the frame's rotation axis.
-    Returns each family's result, the identity's MMD² and the null quantile."""
+    Returns each family's result, the identity's objective and the null quantile."""
     s = cfg.search
     trajs, schema = search_data(cfg)
-    objective = SummaryMMD(trajs, schema, derive_seed(int(cfg.seed), "search", "objective"))
-    stat, perms = objective.null("identity", int(s.n_perm))
-    threshold = float(np.quantile(perms, 1.0 - float(s.alpha)))
-    log.info("search: %d trajectories; identity MMD² %.3g, null %.0f%% quantile %.3g", objective.n_traj, stat,
-             100 * (1 - float(s.alpha)), threshold)
+    objective = make_objective(s, trajs, schema, derive_seed(int(cfg.seed), "search", "objective"))
+    stat, threshold = objective.reference(float(s.alpha), int(s.n_perm))
+    log.info("search: %d trajectories; identity %s %.3g, null %.0f%% quantile %.3g", objective.n_traj,
+             objective.unit, stat, 100 * (1 - float(s.alpha)), threshold)
     grid = {k: float(v) for k, v in plain(s.grid_deg).items()}
     names = list(s.families)
     results: list[Result] = []
@@ -175,7 +202,7 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
             task = bar.add_task(f"search {fam.name}{fam.suffix}", total=int(fam.period / step) + 40)
             result = search_family(objective, p_value, fam, step, int(s.random_starts), rng, threshold,
                                    float(s.alpha), float(s.resolution), float(s.whole_fraction),
-                                   on_eval=lambda t=task: bar.advance(t))
+                                   on_eval=lambda t=task: bar.advance(t), profile_starts=int(s.profile_starts))
             results.append(result)
             log.info("search %s: minima %s; %s", fam.name,
                      ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
@@ -217,4 +244,25 @@ def search(cfg: DictConfig) -> SearchOutcome:
         pairs = tilted_pairs(outcome.results, [float(d) for d in cfg.search.tilts])
         if pairs:
             write_resolution(pairs, outcome.rows, Path(cfg.paths.outputs) / cfg.experiment_name)
+        for line in blind_spots(outcome):
+            log.warning(line)
     return outcome
+
+
+def blind_spots(outcome: SearchOutcome) -> list[str]:
+    """A family the search read whole, whose whole element the certificate reads asymmetric:
+    the search's objective did not see an asymmetry the discriminators do, so the family's true
+    elements (if any) were never proposed. Said, with what to do, rather than left as a trivial
+    group (the pusher under the MMD: docs/search.md#the-pusher)."""
+    verdict = {r.transform.partition("@")[0]: r.verdict for r in outcome.rows or [] if r.best_answer}
+    out = []
+    for r in outcome.results:
+        if not r.whole:
+            continue
+        spec = whole_spec(r.family) if isinstance(r, FamilyResult) else whole_sphere_spec(r.family)
+        if verdict.get(spec) == "asymmetric":
+            hint = ("search again with search.objective=trees, which trains a discriminator per candidate"
+                    if outcome.objective == "mmd" else "more search trajectories (search.n_traj) would sharpen it")
+            out.append(f"search: the objective ({outcome.objective}) read the family {r.family.name!r} whole, "
+                       f"but the certificate reads {spec} asymmetric: the search was blind to what breaks it; {hint}")
+    return out
