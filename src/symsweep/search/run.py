@@ -109,6 +109,8 @@ def make_objective(s: DictConfig, trajs, schema, seed: int) -> Halves:
         t = s.trees
         return TreesAUC(trajs, schema, seed, int(t.max_iter), int(t.max_leaf_nodes), float(t.learning_rate))
     return SummaryMMD(trajs, schema, seed)
+
+
 #: Settings that decide which cells run after the search, not what the search finds.
 _AFTER = ("certify", "tilts")
 
