@@ -47,7 +47,7 @@ def main() -> None:
     s, seed = cfg.search, derive_seed(int(cfg.seed), "search", "objective")
     built = {"mmd": SummaryMMD(trajs, schema, seed),
              "trees": TreesAUC(trajs, schema, seed, int(s.trees.max_iter), int(s.trees.max_leaf_nodes),
-                               float(s.trees.learning_rate))}
+                               float(s.trees.learning_rate), int(s.trees.num_threads))}
     lines = {name: o.reference(float(s.alpha), int(s.n_perm))[1] for name, o in built.items()}
     print(f"{args.experiment}: {trajs.n_traj} search trajectories; acceptance lines "
           + ", ".join(f"{n} {v:.3g}" for n, v in lines.items()))

@@ -26,7 +26,7 @@ search:
   # two fits per candidate; it sees tails, such as the pusher's walls, that the MMD does not).
   # docs/search.md#objective
   objective: mmd
-  trees: {max_iter: 100, max_leaf_nodes: 15, learning_rate: 0.1}   # objective=trees: its fixed budget
+  trees: {max_iter: 100, max_leaf_nodes: 15, learning_rate: 0.1, num_threads: 1}   # objective=trees: its fixed budget
   grid_deg: {mirror: 1.0, rot: 2.0}   # the profile's step on each circle (degrees)
   random_starts: 4            # starts drawn uniformly on each circle, beside the named transforms'
   profile_starts: 12          # and the circle profile's lowest local minima, at most this many

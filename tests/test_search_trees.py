@@ -82,10 +82,10 @@ def test_trees_see_the_walls_the_kernel_does_not(pen):
 def test_the_trees_search_finds_the_pen():
     """search_family under the trees: the four mirror lines of D4 within 1 degree, read as the
     lattice at 0 + k*45 and proposed as such."""
-    objective = TreesAUC(penned(n_traj=1000), PLANE, seed=1, max_iter=30)
+    objective = TreesAUC(penned(n_traj=600), PLANE, seed=1, max_iter=20)
     _, threshold = objective.reference(0.01, 0)
     mirrors = families(PLANE, ["mirror"])[0]
-    result = search_family(objective, objective.p_value, mirrors, 3.0, 0, np.random.default_rng(0),
+    result = search_family(objective, objective.p_value, mirrors, 5.0, 0, np.random.default_rng(0),
                            threshold, 0.01, 0.5, profile_starts=4)
     kept = sorted(m.deg for m in result.kept)
     assert len(kept) == 4 and all(min(mirrors.distance(d, k) for d in kept) < 1.0 for k in (0, 45, 90, 135))

@@ -107,7 +107,8 @@ def make_objective(s: DictConfig, trajs, schema, seed: int) -> Halves:
     name = check_objective(s)
     if name == "trees":
         t = s.trees
-        return TreesAUC(trajs, schema, seed, int(t.max_iter), int(t.max_leaf_nodes), float(t.learning_rate))
+        return TreesAUC(trajs, schema, seed, int(t.max_iter), int(t.max_leaf_nodes), float(t.learning_rate),
+                        int(t.num_threads))
     return SummaryMMD(trajs, schema, seed)
 
 

@@ -25,8 +25,9 @@ sense (scipy's asymptotic form, with ties); the two are combined by Bonferroni (
 smaller), which needs no independence between them. The acceptance line is the mean AUC's
 normal quantile with the two folds taken as independent, which they nearly are.
 
-Cost: two fits per evaluation, about a second on 6,000 pusher trajectories, against the MMD's
-tens of milliseconds: use it where the MMD reads a family whole that the certificate breaks.
+Cost: g·B's summaries, which the MMD pays too, and two fits: 3.8 times the MMD's evaluation on
+the pusher's 6,000 search trajectories (``benchmarks/search_objectives.py``). Use it where the MMD
+reads a family whole that the certificate breaks (the search then says so: ``run.blind_spots``).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import mannwhitneyu, norm, rankdata
 from sklearn.ensemble import HistGradientBoostingClassifier
+from threadpoolctl import threadpool_limits
 
 from symsweep.data.trajectories import Trajectories
 from symsweep.schema.fields import Schema
@@ -48,8 +50,13 @@ class TreesAUC(Halves):
     name, unit = "trees", "held-out AUC - 1/2"
 
     def __init__(self, trajs: Trajectories, schema: Schema, seed: int, max_iter: int = 100,
-                 max_leaf_nodes: int = 15, learning_rate: float = 0.1) -> None:
+                 max_leaf_nodes: int = 15, learning_rate: float = 0.1, num_threads: int = 1) -> None:
         super().__init__(trajs, schema, seed)
+        # OpenMP's threads spin at every barrier: on a shared machine (the certificate's jobs, a
+        # test run) two threads were 4 to 8 times slower than one (docs/search.md#objective).
+        # A fixed count also keeps the histograms' float sums, so the surface, the same on any
+        # machine.
+        self.num_threads = int(num_threads)
         self.params = {"max_iter": int(max_iter), "max_leaf_nodes": int(max_leaf_nodes),
                        "learning_rate": float(learning_rate), "early_stopping": False, "random_state": 0}
         rng = rng_for(seed, "search", "folds")
@@ -60,12 +67,13 @@ class TreesAUC(Halves):
         """Per fold, the held-out scores of A's and of g·B's trajectories (trees fit on the other fold)."""
         zb = self.transformed(spec)
         out = []
-        for k in (0, 1):
-            fit_x = np.concatenate([self.sa[self.fold_a != k], zb[self.fold_b != k]])
-            fit_y = np.r_[np.zeros(np.sum(self.fold_a != k)), np.ones(np.sum(self.fold_b != k))]
-            trees = HistGradientBoostingClassifier(**self.params).fit(fit_x, fit_y)
-            out.append((trees.predict_proba(self.sa[self.fold_a == k])[:, 1],
-                        trees.predict_proba(zb[self.fold_b == k])[:, 1]))
+        with threadpool_limits(self.num_threads):
+            for k in (0, 1):
+                fit_x = np.concatenate([self.sa[self.fold_a != k], zb[self.fold_b != k]])
+                fit_y = np.r_[np.zeros(np.sum(self.fold_a != k)), np.ones(np.sum(self.fold_b != k))]
+                trees = HistGradientBoostingClassifier(**self.params).fit(fit_x, fit_y)
+                out.append((trees.predict_proba(self.sa[self.fold_a == k])[:, 1],
+                            trees.predict_proba(zb[self.fold_b == k])[:, 1]))
         return out
 
     def __call__(self, spec: str | Transform) -> float:
