@@ -20,8 +20,8 @@ and the trees have no random part), so the profile and the minimiser see one sur
 
 Its own test needs no permutations: within a fold, the held-out scores come from trees that
 never saw that fold, so under "g is a symmetry" its AUC is a Mann-Whitney statistic between
-exchangeable samples, whatever the trees learned. Each fold's one-sided p-value is exact in that
-sense (scipy's asymptotic form, with ties); the two are combined by Bonferroni (twice the
+exchangeable samples, whatever the trees learned. So each fold's one-sided rank p-value is valid
+(scipy's normal form, corrected for ties: n is in the thousands); the two are combined by Bonferroni (twice the
 smaller), which needs no independence between them. The acceptance line is the mean AUC's
 normal quantile with the two folds taken as independent, which they nearly are.
 
@@ -83,7 +83,7 @@ class TreesAUC(Halves):
 
     def p_value(self, spec: str | Transform, n_perm: int = 200) -> float:
         """One-sided Mann-Whitney per fold (g·B scored above A), Bonferroni over the two folds."""
-        del n_perm  # the rank test is exact under exchangeability: no permutations needed
+        del n_perm  # a rank test, valid under exchangeability: no permutations needed
         ps = [mannwhitneyu(sb, sa, alternative="greater", method="asymptotic").pvalue for sa, sb in self.scores(spec)]
         return float(min(1.0, 2.0 * min(ps)))
 
