@@ -9,10 +9,12 @@ For each family (a circle of transforms, :mod:`symsweep.search.families`):
    grid resolves is missed), its lowest ``profile_starts`` of them: a discriminator's profile
    (``search.objective=trees``) is rough where it is high, and its noise there has minima that
    no symmetry explains, each a refinement's cost. The default, 12, is more minima than the
-   circle has under any group of the candidate lists (C8: 7 turns besides the identity). Each start descends on the profile to a grid minimum; distinct
-   grid minima are then refined by a bounded Brent search on the objective itself.
+   circle has under any group of the candidate lists (C8: 7 turns besides the identity).
+   Each start descends on the profile to a grid minimum; distinct grid minima are then refined
+   by a bounded Brent search on the objective itself, keeping the grid point where Brent's
+   bracket holds nothing lower.
 3. **Acceptance**: a refined minimum is kept if the objective's own permutation test does not
-   reject it at ``alpha`` (its MMD² is what two samples of one distribution read). This is a
+   reject it at ``alpha`` (its value is what two samples of one distribution read). This is a
    loose filter: proposing a non-symmetry costs one cell that the certificate rejects; missing
    a symmetry is not recoverable.
 4. **Sets**: if the profile lies below the null's quantile on (nearly) the whole circle, the
