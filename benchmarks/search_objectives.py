@@ -25,10 +25,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 
 from hydra import compose, initialize_config_dir  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
 
-from symsweep.search.objective import SummaryMMD  # noqa: E402
-from symsweep.search.run import search_data  # noqa: E402
-from symsweep.search.trees_objective import TreesAUC  # noqa: E402
+from symsweep.search.run import OBJECTIVES, make_objective, search_data  # noqa: E402
 from symsweep.sweep.grid import config_dir  # noqa: E402
 from symsweep.util.seeding import derive_seed  # noqa: E402
 
@@ -45,9 +44,7 @@ def main() -> None:
         cfg = compose("search", [f"+experiment={args.experiment}", *args.override])
     trajs, schema = search_data(cfg)
     s, seed = cfg.search, derive_seed(int(cfg.seed), "search", "objective")
-    built = {"mmd": SummaryMMD(trajs, schema, seed),
-             "trees": TreesAUC(trajs, schema, seed, int(s.trees.max_iter), int(s.trees.max_leaf_nodes),
-                               float(s.trees.learning_rate), int(s.trees.num_threads))}
+    built = {name: make_objective(OmegaConf.merge(s, {"objective": name}), trajs, schema, seed) for name in OBJECTIVES}
     lines = {name: o.reference(float(s.alpha), int(s.n_perm))[1] for name, o in built.items()}
     print(f"{args.experiment}: {trajs.n_traj} search trajectories; acceptance lines "
           + ", ".join(f"{n} {v:.3g}" for n, v in lines.items()))

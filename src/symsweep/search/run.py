@@ -126,7 +126,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     s = cfg.search
     schema = make_schema(cfg.env, cfg.policy)
     families(schema, list(s.families))  # every name checked against the frame before any work
-    check_objective(s)
+    name = check_objective(s)
     source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
     key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
                         "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
@@ -134,7 +134,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
 
     def make() -> dict:
         results, stat, threshold = find(cfg)
-        return {"identity": [stat, threshold], "objective": check_objective(s),
+        return {"identity": [stat, threshold], "objective": name,
                 "results": [{**r.to_dict(), "about": _about_of(r)} for r in results]}
 
     def read(saved: dict) -> tuple[list[Result], float, float]:
@@ -156,7 +156,6 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
         if isinstance(r, FamilyResult) and r.family.name == "rot" and whole_spec(r.family) not in transforms:
             transforms.append(whole_spec(r.family))
     transforms = list(dict.fromkeys(transforms + tilted(results, [float(d) for d in s.tilts])))
-    name = check_objective(s)
     files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name,
                          unit=OBJECTIVES[name].unit)
     return SearchOutcome(results, (stat, threshold), transforms, files, objective=name)
