@@ -21,7 +21,7 @@ The true groups, by the physics (and each simulator's exact-symmetry tests):
 
 Usage::
 
-    python benchmarks/search_calibration.py --experiment search_billiard_gravity --seeds 20 [overrides]
+    python benchmarks/search_calibration.py --experiment search_billiard_gravity --seeds 20 [--jobs 2] [overrides]
 
 It reports; it does not gate. Each seed is a whole search and certificate (10-25 minutes of
 one core at the experiments' sizes), so 20 seeds of four systems are a day of this machine:
@@ -35,7 +35,9 @@ import argparse
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from fractions import Fraction
+from multiprocessing import get_context
 from pathlib import Path
 
 from scipy.stats import binomtest
@@ -71,41 +73,58 @@ def inside(name: str, frame, group: Group, translations: bool) -> bool:
     return group.contains(e)
 
 
+def run_seed(experiment: str, seed: int, overrides: list[str]) -> tuple[int, bool, bool, str]:
+    """One seed's whole command in a fresh directory: (seed, outside, whole, the line to print).
+
+    A module-level function, so that ``--jobs`` can run seeds in separate processes: each seed
+    is one process's work (its cells train with one torch thread), and the seeds share nothing."""
+    group, translations = TRUE_GROUPS[experiment]
+    with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(str(config_dir()), version_base="1.3"):
+        cfg = compose("search", [f"+experiment={experiment}", f"seed={seed}", f"paths.data={tmp}/data",
+                                 f"paths.outputs={tmp}/outputs", f"mlflow.tracking_uri=sqlite:///{tmp}/mlflow.db",
+                                 f"mlflow.artifact_root={tmp}/mlartifacts", *overrides])
+        start = time.perf_counter()
+        outcome = search(cfg)
+        wall = time.perf_counter() - start
+    frame = make_schema(cfg.env, cfg.policy).frame
+    best = [r for r in outcome.rows or [] if r.best_answer]
+    certified = [r.transform.partition("@")[0] for r in best if r.verdict == SYMMETRIC]
+    out = [t for t in certified if not inside(t, frame, group, translations)]
+    summary = summarise_group(str(cfg.env.name), str(cfg.policy.name), "observational", frame,
+                              [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best])
+    broken = [r.transform for r in best if r.verdict != SYMMETRIC]
+    line = (f"seed {seed}: exact group {summary.description}; certified {', '.join(certified) or 'none'}; "
+            f"outside the true group: {', '.join(out) or 'none'}; not certified: {', '.join(broken) or 'none'}; "
+            f"{wall:.0f} s")
+    return seed, bool(out), summary.exact == group, line
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--experiment", default="search_billiard_gravity", choices=sorted(TRUE_GROUPS))
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="seeds run at once, each in its own process (one core each)")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. data.n_traj=4000")
     args = parser.parse_args()
-    group, translations = TRUE_GROUPS[args.experiment]
-    outside_seeds, whole_seeds = 0, 0
-    for seed in range(args.first_seed, args.first_seed + args.seeds):
-        with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(str(config_dir()), version_base="1.3"):
-            cfg = compose("search", [f"+experiment={args.experiment}", f"seed={seed}", f"paths.data={tmp}/data",
-                                     f"paths.outputs={tmp}/outputs", f"mlflow.tracking_uri=sqlite:///{tmp}/mlflow.db",
-                                     f"mlflow.artifact_root={tmp}/mlartifacts", *args.overrides])
-            start = time.perf_counter()
-            outcome = search(cfg)
-            wall = time.perf_counter() - start
-        frame = make_schema(cfg.env, cfg.policy).frame
-        best = [r for r in outcome.rows or [] if r.best_answer]
-        certified = [r.transform.partition("@")[0] for r in best if r.verdict == SYMMETRIC]
-        out = [t for t in certified if not inside(t, frame, group, translations)]
-        summary = summarise_group(str(cfg.env.name), str(cfg.policy.name), "observational", frame,
-                                  [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best])
-        whole = summary.exact == group
-        outside_seeds += bool(out)
-        whole_seeds += whole
-        broken = [r.transform for r in best if r.verdict != SYMMETRIC]
-        print(f"seed {seed}: exact group {summary.description}; certified {', '.join(certified) or 'none'}; "
-              f"outside the true group: {', '.join(out) or 'none'}; not certified: {', '.join(broken) or 'none'}; "
-              f"{wall:.0f} s", flush=True)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be at least 1, got {args.jobs}")
+    group, _ = TRUE_GROUPS[args.experiment]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    results = []
+    with ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(run_seed, args.experiment, seed, args.overrides) for seed in seeds]
+        for future in as_completed(futures):
+            results.append(future.result())
+            print(results[-1][3], flush=True)
     n = args.seeds
+    outside_seeds = sum(r[1] for r in results)
+    whole_seeds = sum(r[2] for r in results)
     ci = binomtest(outside_seeds, n).proportion_ci(0.95, method="exact")
-    print(f"{args.experiment}, {n} seeds: certified an element outside {group.name}: {outside_seeds}/{n} "
-          f"(exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); exact group is the true group: {whole_seeds}/{n}")
-
+    print(f"{args.experiment}, {n} seeds ({seeds.start} to {seeds.stop - 1}): certified an element outside "
+          f"{group.name}: {outside_seeds}/{n} (exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); "
+          f"exact group is the true group: {whole_seeds}/{n}")
 
 if __name__ == "__main__":
     main()

@@ -1,0 +1,64 @@
+"""What the search's calibration benchmark counts as "outside the true group".
+
+``benchmarks/search_calibration.py`` reports the rate at which a seed certifies an element
+outside each system's true group; that rate is the issue's bar (at most 1 in 20). The count is
+only as good as the classification, so each system's group is checked here on the names the
+search proposes: the elements of the group, the same elements a half degree off, and the
+elements the physics breaks.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from symsweep.sweep.grid import config_dir
+from symsweep.sweep.systems import make_schema
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _benchmark():
+    spec = importlib.util.spec_from_file_location("search_calibration", ROOT / "benchmarks/search_calibration.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+CASES = {
+    "search_billiard_turned": (
+        ["identity", "mirror30_z", "mirror75_z", "mirror120_z", "mirror165_z", "rot90_z", "rot180_z", "rot270_z"],
+        ["mirror30.5_z", "mirror0_z", "mirror90_z", "rot45_z", "rot90.5_z", "rotate", "translate_x"],
+    ),
+    "search_billiard_gravity": (
+        ["identity", "mirror90_z", "reflect_x"],
+        ["mirror90.5_z", "mirror0_z", "reflect_y", "rot180_z", "c2", "rotate", "translate_y"],
+    ),
+    "search_pusher": (
+        ["identity", "mirror0_z", "mirror45_z", "mirror90_z", "mirror135_z", "rot90_z", "c4"],
+        ["mirror44.5_z", "mirror22.5_z", "rot45_z", "c8", "rotate"],
+    ),
+    "search_uav": (
+        ["identity", "rotate_z", "c4_z", "reflect_x", "rotate_z+reflect_x", "translate_x", "translate_z",
+         "translate_x+translate_y+translate_z"],
+        ["reflect_z", "rotate_x", "rotate_tilt10az0", "rotate_tilt0.5az0", "rotate_x+translate_x"],
+    ),
+}
+
+
+@pytest.mark.parametrize("experiment", sorted(CASES))
+def test_the_true_group_holds_its_elements_and_nothing_a_half_degree_off(experiment):
+    bench = _benchmark()
+    assert set(CASES) == set(bench.TRUE_GROUPS)
+    group, translations = bench.TRUE_GROUPS[experiment]
+    with initialize_config_dir(str(config_dir()), version_base="1.3"):
+        cfg = compose("search", [f"+experiment={experiment}"])
+    frame = make_schema(cfg.env, cfg.policy).frame
+    members, strangers = CASES[experiment]
+    for name in members:
+        assert bench.inside(name, frame, group, translations), (experiment, name)
+    for name in strangers:
+        assert not bench.inside(name, frame, group, translations), (experiment, name)
