@@ -15,7 +15,13 @@ from symsweep.schema.fields import Field, Frame, Schema
 from symsweep.schema.transforms import parse_transform
 from symsweep.search.families import Family, families, whole_spec
 from symsweep.search.objective import SummaryMMD, directions, support
-from symsweep.search.optimise import descend, profile_minima, read_lattice, search_family
+from symsweep.search.optimise import (
+    FamilyResult,
+    descend,
+    profile_minima,
+    read_lattice,
+    search_family,
+)
 from symsweep.util.errors import ConfigError, DataError
 from tests.helpers.cli import run_cli
 
@@ -134,6 +140,38 @@ def test_search_family_finds_the_stretched_axes(objective):
     assert result.lattice.startswith("2 lines at") and not result.whole
     assert result.proposals == [mirrors.spec(float(result.lattice.split()[3])),
                                 mirrors.spec(float(result.lattice.split()[3]) + 90.0)]
+
+
+def test_minima_far_above_the_line_are_not_refined_and_change_nothing():
+    """A discriminator's profile: four sharp lines at 30 + k*45 (0 at the line, 3 acceptance
+    lines a degree away) and, everywhere else, a rippled plateau 20 lines up whose many minima
+    no symmetry explains. Refining only minima within 10 lines keeps the same minima and the
+    same proposals, and spends no evaluation on the plateau's minima."""
+    mirrors = families(PLANE, ["mirror"])[0]
+    lines = np.array([30.0, 75.0, 120.0, 165.0])
+
+    def value(spec: str) -> float:
+        deg = float(spec.removeprefix("mirror").removesuffix("_z"))
+        off = np.min(np.abs((deg - lines + 90.0) % 180.0 - 90.0))
+        return float(min(3.0 * off, 20.0 + np.sin(np.radians(deg) * 40.0)))
+
+    def run(refine_within: float):
+        calls = []
+        result = search_family(lambda s: calls.append(s) or value(s), lambda s: 0.5 if value(s) < 1.0 else 0.0,
+                               mirrors, 1.0, 4, np.random.default_rng(0), 1.0, 0.01, 0.5,
+                               refine_within=refine_within)
+        return result, len(calls)
+
+    every, cost_every = run(np.inf)
+    gated, cost_gated = run(10.0)
+    assert every.unrefined == [] and len(every.minima) > len(lines)  # the plateau's minima were refined too
+    assert [m.deg for m in gated.kept] == [m.deg for m in every.kept]
+    assert gated.proposals == every.proposals == [mirrors.spec(d) for d in lines]
+    assert len(gated.minima) == len(lines) and len(gated.unrefined) == len(every.minima) - len(lines)
+    assert all(value(mirrors.spec(d)) > 10.0 for d in gated.unrefined)
+    assert cost_gated < cost_every
+    cached = FamilyResult.from_dict(gated.to_dict(), mirrors)
+    assert cached.unrefined == gated.unrefined
 
 
 # ---------------------------------------------------------------------- end to end

@@ -12,7 +12,12 @@ For each family (a circle of transforms, :mod:`symsweep.search.families`):
    circle has under any group of the candidate lists (C8: 7 turns besides the identity).
    Each start descends on the profile to a grid minimum; distinct grid minima are then refined
    by a bounded Brent search on the objective itself, keeping the grid point where Brent's
-   bracket holds nothing lower.
+   bracket holds nothing lower. A grid minimum whose profile value lies above ``refine_within``
+   acceptance lines is not refined (it is listed as ``unrefined``): a refinement moves at most
+   one grid step, and on every search measured (docs/search.md#refinement) the grid minima a
+   symmetry makes read at most 0.64 lines and the profile's noise at least 19. The default, 10,
+   assumes the default grids (1 and 2 degrees): mirror2 on the pusher reads 12.8 lines, so a
+   coarser grid under the trees needs a larger bound, and ``.inf`` refines every minimum.
 3. **Acceptance**: a refined minimum is kept if the objective's own permutation test does not
    reject it at ``alpha`` (its value is what two samples of one distribution read). This is a
    loose filter: proposing a non-symmetry costs one cell that the certificate rejects; missing
@@ -65,6 +70,7 @@ class FamilyResult:
     whole: bool = False  # the minima form the whole circle
     lattice: str = ""  # the finite pattern the kept minima fit, e.g. "4 lines at 30 + k*45"
     proposals: list[str] = field(default_factory=list)  # transform specs to certify
+    unrefined: list[float] = field(default_factory=list)  # grid minima (degrees) read too high to refine
 
     @property
     def kept(self) -> list[Minimum]:
@@ -74,7 +80,7 @@ class FamilyResult:
         """As JSON (the search's cache): the family by name, everything else as found."""
         return {"family": self.family.name, "grid": self.grid.tolist(), "values": self.values.tolist(),
                 "threshold": self.threshold, "alpha": self.alpha, "whole": self.whole, "lattice": self.lattice,
-                "proposals": list(self.proposals),
+                "proposals": list(self.proposals), "unrefined": list(self.unrefined),
                 "minima": [[m.deg, m.value, m.p_value, list(m.starts)] for m in self.minima]}
 
     @classmethod
@@ -83,7 +89,8 @@ class FamilyResult:
             raise ValueError(f"cached family {d['family']!r} is not {family.name!r}")
         return cls(family, np.asarray(d["grid"], dtype=float), np.asarray(d["values"], dtype=float),
                    float(d["threshold"]), [Minimum(float(a), float(b), float(c), tuple(e)) for a, b, c, e in d["minima"]],
-                   float(d["alpha"]), bool(d["whole"]), str(d["lattice"]), [str(p) for p in d["proposals"]])
+                   float(d["alpha"]), bool(d["whole"]), str(d["lattice"]), [str(p) for p in d["proposals"]],
+                   [float(u) for u in d.get("unrefined", [])])
 
 
 def descend(values: np.ndarray, start: int) -> int:
@@ -105,7 +112,8 @@ def profile_minima(values: np.ndarray) -> list[int]:
 def search_family(objective: Objective, p_value: Callable[[str], float], family: Family, grid_step: float,
                   random_starts: int, rng: np.random.Generator, threshold: float, alpha: float,
                   resolution: float, whole_fraction: float = 0.9,
-                  on_eval: Callable[[], None] | None = None, profile_starts: int = 12) -> FamilyResult:
+                  on_eval: Callable[[], None] | None = None, profile_starts: int = 12,
+                  refine_within: float = 10.0) -> FamilyResult:
     """Profile, multi-start minimisation, acceptance and the set read-off for one family."""
     def f(deg: float) -> float:
         value = objective(family.spec(deg))
@@ -128,8 +136,11 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
         starts.setdefault(end, [])
         if origin not in starts[end]:
             starts[end].append(origin)
-    minima = []
+    minima, unrefined = [], []
     for i, origins in sorted(starts.items()):
+        if values[i] > refine_within * threshold:
+            unrefined.append(float(grid[i]))
+            continue
         res = minimize_scalar(f, bounds=(grid[i] - grid_step, grid[i] + grid_step), method="bounded",
                               options={"xatol": 0.05})
         # Brent never evaluates the grid point it brackets; where the surface is a knife edge
@@ -137,7 +148,7 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
         deg, value = (float(res.x), float(res.fun)) if res.fun <= values[i] else (float(grid[i]), float(values[i]))
         deg %= family.period
         minima.append(Minimum(deg, value, p_value(family.spec(deg)), tuple(origins)))
-    result = FamilyResult(family, grid, values, threshold, minima, alpha)
+    result = FamilyResult(family, grid, values, threshold, minima, alpha, unrefined=unrefined)
     result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step)
     result.proposals += [s for s in named_neighbours(family, [m.deg for m in result.kept], grid_step)
                          if s not in result.proposals]

@@ -50,9 +50,14 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
           f"Objective: {unit}. The identity's {stat:.3g}; the null's quantile (the acceptance line) {threshold:.3g}.",
           "",
           tables.markdown(HEADER, rows), ""]
+    said = []
     for r in results:
-        md.append(f"- {r.family.name}: {found_words(r)}; proposed: {', '.join(r.proposals) or 'none'}")
-    md += ["", f"Certified as cells (Holm over all of them): {', '.join(transforms)}", ""]
+        said.append(f"- {r.family.name}: {found_words(r)}; proposed: {', '.join(r.proposals) or 'none'}")
+        if getattr(r, "unrefined", None):
+            said.append(f"  ({len(r.unrefined)} more grid minima, far above the acceptance line, not refined: "
+                        "search.refine_within)")
+    said.append(f"Certified as cells (Holm over all of them): {', '.join(transforms)}")
+    md += [*said[:-1], "", said[-1], ""]
     profile = []
     for r in results:
         if isinstance(r, SphereResult):
@@ -68,9 +73,8 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
         objective_plot(results, threshold, tmp, unit)
     console = console or Console()
     console.print(tables.rich("search: refined minima of the objective", HEADER, rows, right=HEADER[1:4]))
-    for line in md[-(len(results) + 2):]:
-        if line:
-            console.print(line)
+    for line in said:
+        console.print(line)
     return [out / n for n in ("search.md", "search.csv", "search_profile.csv", "search.png")]
 
 

@@ -127,6 +127,9 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     schema = make_schema(cfg.env, cfg.policy)
     families(schema, list(s.families))  # every name checked against the frame before any work
     name = check_objective(s)
+    if not float(s.refine_within) > 0:
+        raise ConfigError(f"search.refine_within: {s.refine_within} refines nothing; give a positive number of "
+                          "acceptance lines (default 10; .inf refines every minimum)")
     source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
     key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
                         "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
@@ -204,11 +207,14 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
             task = bar.add_task(f"search {fam.name}{fam.suffix}", total=int(fam.period / step) + 40)
             result = search_family(objective, p_value, fam, step, int(s.random_starts), rng, threshold,
                                    float(s.alpha), float(s.resolution), float(s.whole_fraction),
-                                   on_eval=lambda t=task: bar.advance(t), profile_starts=int(s.profile_starts))
+                                   on_eval=lambda t=task: bar.advance(t), profile_starts=int(s.profile_starts),
+                                   refine_within=float(s.refine_within))
             results.append(result)
-            log.info("search %s: minima %s; %s", fam.name,
+            log.info("search %s: minima %s; %s%s", fam.name,
                      ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
-                     "the whole circle" if result.whole else (result.lattice or "nothing kept"))
+                     "the whole circle" if result.whole else (result.lattice or "nothing kept"),
+                     f"; {len(result.unrefined)} grid minima above {float(s.refine_within):g} acceptance lines "
+                     "not refined" if result.unrefined else "")
     return results, stat, threshold
 
 
