@@ -30,7 +30,7 @@ search:
   grid_deg: {mirror: 1.0, rot: 2.0}   # the profile's step on each circle (degrees)
   random_starts: 4            # starts drawn uniformly on each circle, beside the named transforms'
   profile_starts: 12          # and the circle profile's lowest local minima, at most this many
-  refine_within: 10           # a circle's grid minimum above this many acceptance lines is not refined (.inf: all are)
+  refine_within: 10           # a circle's grid minimum above this many acceptance lines is not refined (inf: all are)
   alpha: 0.01                 # a minimum is proposed unless the objective's permutation test rejects it at this level
   n_perm: 200                 # permutations of that test (and of the identity's null)
   resolution: 0.5             # proposals are rounded to this (degrees): the group algebra's grid (1/720 turn)

@@ -19,7 +19,7 @@ from symsweep.data.trajectories import Trajectories
 from symsweep.search.families import families
 from symsweep.search.objective import SummaryMMD
 from symsweep.search.optimise import FamilyResult, search_family
-from symsweep.search.run import SearchOutcome, blind_spots, check_objective
+from symsweep.search.run import SearchOutcome, blind_spots, check_objective, refine_bound
 from symsweep.search.trees_objective import TreesAUC, _auc
 from symsweep.util.errors import ConfigError
 from tests.test_search import PLANE, stretched
@@ -110,3 +110,11 @@ def test_a_whole_family_the_certificate_breaks_is_called_a_blind_spot():
     assert "'rot' whole" in line and "rotate asymmetric" in line and "search.objective=trees" in line
     rows[0].verdict = "symmetric"
     assert blind_spots(outcome) == []
+
+
+@pytest.mark.parametrize("bad", [0, -1, "abc", None])
+def test_a_refinement_bound_that_refines_nothing_is_refused_by_name(bad):
+    with pytest.raises(ConfigError, match="search.refine_within"):
+        refine_bound(OmegaConf.create({"refine_within": bad}))
+    assert refine_bound(OmegaConf.create({"refine_within": "inf"})) == float("inf")
+    assert refine_bound(OmegaConf.create({})) == 10.0

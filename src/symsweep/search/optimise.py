@@ -17,7 +17,7 @@ For each family (a circle of transforms, :mod:`symsweep.search.families`):
    one grid step, and on every search measured (docs/search.md#refinement) the grid minima a
    symmetry makes read at most 0.64 lines and the profile's noise at least 19. The default, 10,
    assumes the default grids (1 and 2 degrees): mirror2 on the pusher reads 12.8 lines, so a
-   coarser grid under the trees needs a larger bound, and ``.inf`` refines every minimum.
+   coarser grid under the trees needs a larger bound, and ``inf`` refines every minimum.
 3. **Acceptance**: a refined minimum is kept if the objective's own permutation test does not
    reject it at ``alpha`` (its value is what two samples of one distribution read). This is a
    loose filter: proposing a non-symmetry costs one cell that the certificate rejects; missing

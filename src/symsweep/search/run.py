@@ -112,6 +112,20 @@ def make_objective(s: DictConfig, trajs, schema, seed: int) -> Halves:
     return SummaryMMD(trajs, schema, seed)
 
 
+def refine_bound(s: DictConfig) -> float:
+    """``search.refine_within``, checked before any work: a circle's grid minimum above this
+    many acceptance lines is not refined (optimise.search_family)."""
+    value = s.get("refine_within", 10.0)
+    try:
+        bound = float(value)
+    except (TypeError, ValueError):
+        bound = float("nan")
+    if not bound > 0:
+        raise ConfigError(f"search.refine_within: {value!r} is not a positive number of acceptance lines; give one "
+                          "(default 10; search.refine_within=inf refines every minimum) (docs/search.md#refinement)")
+    return bound
+
+
 #: Settings that decide which cells run after the search, not what the search finds.
 _AFTER = ("certify", "tilts")
 
@@ -127,9 +141,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     schema = make_schema(cfg.env, cfg.policy)
     families(schema, list(s.families))  # every name checked against the frame before any work
     name = check_objective(s)
-    if not float(s.refine_within) > 0:
-        raise ConfigError(f"search.refine_within: {s.refine_within} refines nothing; give a positive number of "
-                          "acceptance lines (default 10; .inf refines every minimum)")
+    refine_bound(s)
     source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
     key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
                         "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
@@ -208,12 +220,12 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
             result = search_family(objective, p_value, fam, step, int(s.random_starts), rng, threshold,
                                    float(s.alpha), float(s.resolution), float(s.whole_fraction),
                                    on_eval=lambda t=task: bar.advance(t), profile_starts=int(s.profile_starts),
-                                   refine_within=float(s.refine_within))
+                                   refine_within=refine_bound(s))
             results.append(result)
             log.info("search %s: minima %s; %s%s", fam.name,
                      ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
                      "the whole circle" if result.whole else (result.lattice or "nothing kept"),
-                     f"; {len(result.unrefined)} grid minima above {float(s.refine_within):g} acceptance lines "
+                     f"; {len(result.unrefined)} grid minima above {refine_bound(s):g} acceptance lines "
                      "not refined" if result.unrefined else "")
     return results, stat, threshold
 
