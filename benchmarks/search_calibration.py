@@ -92,7 +92,7 @@ def run_seed(experiment: str, seed: int, overrides: list[str]) -> tuple[int, boo
     out = [t for t in certified if not inside(t, frame, group, translations)]
     summary = summarise_group(str(cfg.env.name), str(cfg.policy.name), "observational", frame,
                               [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best])
-    broken = [r.transform for r in best if r.verdict != SYMMETRIC]
+    broken = [f"{r.transform} ({r.verdict})" for r in best if r.verdict != SYMMETRIC]
     line = (f"seed {seed}: exact group {summary.description}; certified {', '.join(certified) or 'none'}; "
             f"outside the true group: {', '.join(out) or 'none'}; not certified: {', '.join(broken) or 'none'}; "
             f"{wall:.0f} s")
