@@ -126,5 +126,6 @@ def main() -> None:
           f"{group.name}: {outside_seeds}/{n} (exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); "
           f"exact group is the true group: {whole_seeds}/{n}")
 
+
 if __name__ == "__main__":
     main()
