@@ -195,6 +195,7 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
     log.info("search: %d trajectories; identity %s %.3g, null %.0f%% quantile %.3g", objective.n_traj,
              objective.unit, stat, 100 * (1 - float(s.alpha)), threshold)
     grid = {k: float(v) for k, v in plain(s.grid_deg).items()}
+    bound = refine_bound(s)
     names = list(s.families)
     results: list[Result] = []
     rng = rng_for(int(cfg.seed), "search", "starts")
@@ -220,12 +221,12 @@ def find(cfg: DictConfig) -> tuple[list[Result], float, float]:
             result = search_family(objective, p_value, fam, step, int(s.random_starts), rng, threshold,
                                    float(s.alpha), float(s.resolution), float(s.whole_fraction),
                                    on_eval=lambda t=task: bar.advance(t), profile_starts=int(s.profile_starts),
-                                   refine_within=refine_bound(s))
+                                   refine_within=bound)
             results.append(result)
             log.info("search %s: minima %s; %s%s", fam.name,
                      ", ".join(f"{m.deg:.2f} (p={m.p_value:.2g})" for m in result.minima) or "none",
                      "the whole circle" if result.whole else (result.lattice or "nothing kept"),
-                     f"; {len(result.unrefined)} grid minima above {refine_bound(s):g} acceptance lines "
+                     f"; {len(result.unrefined)} grid minima above {bound:g} acceptance lines "
                      "not refined" if result.unrefined else "")
     return results, stat, threshold
 
