@@ -23,15 +23,25 @@ Usage::
 
     python benchmarks/search_calibration.py --experiment search_billiard_gravity --seeds 20 [--jobs 2] [overrides]
 
-It reports; it does not gate. Each seed is a whole search and certificate (10-25 minutes of
-one core at the experiments' sizes), so 20 seeds of four systems are a day of this machine:
-pass smaller sizes (``data.n_traj=4000 search.n_traj=3000``) to see the rates sooner, and
-say so beside them.
+It reports; it does not gate. Each seed is a whole search and certificate (10-40 minutes of
+one core), so 20 seeds of four systems are a day of this machine: pass smaller sizes
+(``data.n_traj=4000 search.n_traj=3000``) to see the rates sooner, and say so beside them.
+
+**The record.** Such a run outlives a session, so every finished seed is appended to a JSON
+lines record (``--record``, by default ``benchmarks/records/search_calibration.jsonl``, kept in
+the repository), rewritten through a temporary file and a rename. Each entry is keyed by the
+procedure: a hash of the composed config less its seed and paths, so a changed default (say
+``data.max_traj``) or override starts a new row instead of mixing two procedures. A rerun
+skips the seeds the record already holds for that procedure and counts them in the rates
+(``--fresh`` runs them again); ``--report`` runs nothing and prints the rates over every seed
+recorded for it.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 import sys
 import tempfile
 import time
@@ -46,12 +56,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 
 from hydra import compose, initialize_config_dir  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
 
+from symsweep.data.store import atomic_path  # noqa: E402
 from symsweep.groups.algebra import INF, OTHER, TRANSLATION, Group, element  # noqa: E402
 from symsweep.groups.summary import summarise_group  # noqa: E402
 from symsweep.search.run import search  # noqa: E402
 from symsweep.sweep.grid import config_dir  # noqa: E402
 from symsweep.sweep.systems import make_schema  # noqa: E402
+from symsweep.util.seeding import content_hash  # noqa: E402
 from symsweep.verdicts.rule import SYMMETRIC  # noqa: E402
 
 #: Each system's true group about its frame's rotation axis, and whether translations are in it.
@@ -73,8 +86,69 @@ def inside(name: str, frame, group: Group, translations: bool) -> bool:
     return group.contains(e)
 
 
-def run_seed(experiment: str, seed: int, overrides: list[str]) -> tuple[int, bool, bool, str]:
-    """One seed's whole command in a fresh directory: (seed, outside, whole, the line to print).
+#: Where finished seeds are kept, so that a calibration can run over several sessions.
+RECORD = ROOT / "benchmarks" / "records" / "search_calibration.jsonl"
+
+
+def procedure(experiment: str, overrides: list[str]) -> str:
+    """The hash that names what is calibrated: the composed search config, less its seed, its
+    paths and its MLflow store (which a seed's run sets), so two seeds of one procedure share it
+    and any change to a default or an override gives another."""
+    with initialize_config_dir(str(config_dir()), version_base="1.3"):
+        cfg = compose("search", [f"+experiment={experiment}", *overrides])
+    tree = OmegaConf.to_container(cfg, resolve=False)
+    for key in ("seed", "paths", "mlflow", "hydra"):
+        tree.pop(key, None)
+    return content_hash(tree)
+
+
+def read_record(path: Path) -> list[dict]:
+    """Every entry of the record (none if it does not exist yet)."""
+    if not path.exists():
+        return []
+    entries = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if line.strip():
+            try:
+                entries.append(json.loads(line))
+            except ValueError as e:
+                raise SystemExit(f"{path}:{n}: not a JSON line ({e}): repair or remove that line") from None
+    return entries
+
+
+def append_record(path: Path, entry: dict) -> None:
+    """Add ``entry`` to the record: the whole file rewritten to a temporary and renamed, so an
+    interrupted write leaves the record as it was."""
+    text = "".join(json.dumps(e, sort_keys=True) + "\n" for e in [*read_record(path), entry])
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def recorded(entries: list[dict], key: str) -> dict[int, dict]:
+    """The last entry of each seed calibrated under the procedure ``key``."""
+    return {int(e["seed"]): e for e in entries if e["procedure"] == key}
+
+
+def plan(seeds: list[int], done: dict[int, dict]) -> tuple[list[dict], list[int]]:
+    """The entries the record already holds for ``seeds``, and the seeds still to run."""
+    return [done[s] for s in seeds if s in done], [s for s in seeds if s not in done]
+
+
+def commit() -> str:
+    """The checkout's commit (with ``+dirty`` for uncommitted changes), beside each entry."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
+
+
+def run_seed(experiment: str, seed: int, overrides: list[str]) -> dict:
+    """One seed's whole command in a fresh directory: its record entry (seed, outside, whole,
+    what it certified, the line to print, wall seconds).
 
     A module-level function, so that ``--jobs`` can run seeds in separate processes: each seed
     is one process's work (its cells train with one torch thread), and the seeds share nothing."""
@@ -93,10 +167,27 @@ def run_seed(experiment: str, seed: int, overrides: list[str]) -> tuple[int, boo
     summary = summarise_group(str(cfg.env.name), str(cfg.policy.name), "observational", frame,
                               [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best])
     broken = [f"{r.transform} ({r.verdict})" for r in best if r.verdict != SYMMETRIC]
+    # cells decided on more trajectories than the first size (data.max_traj): what power cost
+    first = min((r.n_test for r in best), default=0)
+    grown = [f"{r.transform} ({r.n_test} test)" for r in best if r.n_test > first]
     line = (f"seed {seed}: exact group {summary.description}; certified {', '.join(certified) or 'none'}; "
             f"outside the true group: {', '.join(out) or 'none'}; not certified: {', '.join(broken) or 'none'}; "
-            f"{wall:.0f} s")
-    return seed, bool(out), summary.exact == group, line
+            f"decided on more trajectories: {', '.join(grown) or 'none'}; {wall:.0f} s")
+    return {"experiment": experiment, "overrides": list(overrides), "seed": seed, "outside": bool(out),
+            "whole": summary.exact == group, "certified": certified, "out": out, "line": line,
+            "wall_s": round(wall, 1)}
+
+
+def rates(experiment: str, entries: list[dict]) -> str:
+    """The two rates over ``entries``, the outside rate with its exact 95% interval."""
+    group, _ = TRUE_GROUPS[experiment]
+    n = len(entries)
+    outside = sum(e["outside"] for e in entries)
+    whole = sum(e["whole"] for e in entries)
+    ci = binomtest(outside, n).proportion_ci(0.95, method="exact")
+    seeds = ", ".join(str(e["seed"]) for e in sorted(entries, key=lambda e: e["seed"]))
+    return (f"{experiment}, {n} seeds ({seeds}): certified an element outside {group.name}: {outside}/{n} "
+            f"(exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); exact group is the true group: {whole}/{n}")
 
 
 def main() -> None:
@@ -104,27 +195,42 @@ def main() -> None:
     parser.add_argument("--experiment", default="search_billiard_gravity", choices=sorted(TRUE_GROUPS))
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--seed-list", default="",
+                        help="comma-separated seeds, in place of --seeds and --first-seed (e.g. a seed to re-run)")
     parser.add_argument("--jobs", type=int, default=1,
                         help="seeds run at once, each in its own process (one core each)")
+    parser.add_argument("--record", type=Path, default=RECORD,
+                        help="the JSON lines file finished seeds are kept in, and skipped from")
+    parser.add_argument("--fresh", action="store_true", help="run every seed, even those already recorded")
+    parser.add_argument("--report", action="store_true",
+                        help="run nothing: the rates over every seed recorded for this procedure")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. data.n_traj=4000")
     args = parser.parse_args()
     if args.jobs < 1:
         parser.error(f"--jobs must be at least 1, got {args.jobs}")
-    group, _ = TRUE_GROUPS[args.experiment]
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    results = []
-    with ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(run_seed, args.experiment, seed, args.overrides) for seed in seeds]
-        for future in as_completed(futures):
-            results.append(future.result())
-            print(results[-1][3], flush=True)
-    n = args.seeds
-    outside_seeds = sum(r[1] for r in results)
-    whole_seeds = sum(r[2] for r in results)
-    ci = binomtest(outside_seeds, n).proportion_ci(0.95, method="exact")
-    print(f"{args.experiment}, {n} seeds ({seeds.start} to {seeds.stop - 1}): certified an element outside "
-          f"{group.name}: {outside_seeds}/{n} (exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); "
-          f"exact group is the true group: {whole_seeds}/{n}")
+    try:
+        seeds = ([int(s) for s in args.seed_list.split(",")] if args.seed_list
+                 else list(range(args.first_seed, args.first_seed + args.seeds)))
+    except ValueError:
+        parser.error(f"--seed-list must be whole numbers separated by commas, got {args.seed_list!r}")
+    key = procedure(args.experiment, args.overrides)
+    done = recorded(read_record(args.record), key)
+    if args.report and not done:
+        raise SystemExit(f"{args.record}: no seed of {args.experiment} is recorded under these overrides "
+                         f"(procedure {key}): run without --report first")
+    results, todo = plan(sorted(done) if args.report else seeds, {} if args.fresh else done)
+    for e in results:
+        print(f"{e['line']} (recorded at {e['commit']})", flush=True)
+    if todo:
+        version = commit()
+        with ProcessPoolExecutor(args.jobs, mp_context=get_context("spawn")) as pool:
+            futures = [pool.submit(run_seed, args.experiment, seed, args.overrides) for seed in todo]
+            for future in as_completed(futures):
+                entry = {**future.result(), "procedure": key, "commit": version}
+                append_record(args.record, entry)
+                results.append(entry)
+                print(entry["line"], flush=True)
+    print(rates(args.experiment, results))
 
 
 if __name__ == "__main__":

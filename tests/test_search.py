@@ -237,6 +237,20 @@ def test_a_certified_cell_is_the_sweeps_cell():
     assert cell_key(cell_config(cfg, "mirror30")) != cell_key(cell_config(cfg, "mirror31"))
 
 
+def test_the_pusher_searchs_identity_is_the_pusher_sweeps_cell():
+    """The pusher's search certifies at the sweep's size and growth (data.max_traj), so the
+    identity cell, which both run, is one cell: a search after ``+experiment=pusher`` reuses it.
+    (Its max_traj once differed, null against auto, and the two keys with it.)"""
+    from symsweep.search.certify import cell_config
+    from symsweep.sweep.systems import cell_key
+    from tests.helpers.config import compose_config
+
+    cfg = _search_config("+experiment=search_pusher")
+    swept = compose_config("+experiment=pusher", "policy=random_pusher", "transform=identity")
+    assert cfg.data.max_traj == swept.data.max_traj == "auto"
+    assert cell_key(cell_config(cfg, "identity")) == cell_key(swept)
+
+
 def test_search_reads_a_recorded_datasets_search_part(tmp_path):
     """A recorded dataset is split, not refused: the search reads its search part only
     (tests/test_search_parquet.py tests the split and the certificate's part)."""

@@ -10,6 +10,7 @@ elements the physics breaks.
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 import pytest
@@ -62,3 +63,48 @@ def test_the_true_group_holds_its_elements_and_nothing_a_half_degree_off(experim
         assert bench.inside(name, frame, group, translations), (experiment, name)
     for name in strangers:
         assert not bench.inside(name, frame, group, translations), (experiment, name)
+
+
+# ---------------------------------------------------------------------- the record
+
+def test_the_procedure_is_the_config_less_its_seed_and_paths():
+    """Two seeds of one calibration share a key; a changed setting (here the certificate's
+    growth, data.max_traj) is another procedure, whose seeds are never mixed with the first's."""
+    bench = _benchmark()
+    base = bench.procedure("search_billiard_turned", ["data.n_traj=4000"])
+    assert base == bench.procedure("search_billiard_turned", ["seed=7", "data.n_traj=4000", "paths.data=/elsewhere",
+                                                             "mlflow.tracking_uri=sqlite:///x.db"])
+    assert base != bench.procedure("search_billiard_turned", ["data.n_traj=4000", "data.max_traj=null"])
+    assert base != bench.procedure("search_billiard_gravity", ["data.n_traj=4000"])
+
+
+def _entry(seed: int, key: str, outside: bool = False, whole: bool = True) -> dict:
+    return {"experiment": "search_billiard_turned", "overrides": [], "seed": seed, "outside": outside,
+            "whole": whole, "certified": ["identity"], "out": [], "line": f"seed {seed}: ...", "wall_s": 1.0,
+            "procedure": key, "commit": "abc1234"}
+
+
+def test_a_rerun_skips_the_recorded_seeds_of_its_procedure_only(tmp_path):
+    bench = _benchmark()
+    record = tmp_path / "records" / "calibration.jsonl"
+    assert bench.read_record(record) == []
+    for entry in (_entry(0, "p"), _entry(1, "p", outside=True), _entry(2, "q"), _entry(1, "p")):
+        bench.append_record(record, entry)
+    assert [json.loads(line)["seed"] for line in record.read_text().splitlines()] == [0, 1, 2, 1]
+    assert list(record.parent.iterdir()) == [record]  # no temporary left beside it
+    done = bench.recorded(bench.read_record(record), "p")
+    assert sorted(done) == [0, 1] and done[1]["outside"] is False  # a seed's last entry counts
+    results, todo = bench.plan([0, 1, 2, 3], done)
+    assert [e["seed"] for e in results] == [0, 1] and todo == [2, 3]  # seed 2 is another procedure's
+    assert bench.plan([0, 1], {}) == ([], [0, 1])  # --fresh
+    assert "2 seeds (0, 1)" in bench.rates("search_billiard_turned", results)
+    assert ": 0/2 (exact 95% interval [0.000, 0.842]); exact group is the true group: 2/2" in bench.rates(
+        "search_billiard_turned", results)
+
+
+def test_a_damaged_record_is_named_with_its_line(tmp_path):
+    bench = _benchmark()
+    record = tmp_path / "calibration.jsonl"
+    record.write_text(json.dumps(_entry(0, "p")) + "\n{not json\n")
+    with pytest.raises(SystemExit, match=r"calibration.jsonl:2: not a JSON line"):
+        bench.read_record(record)

@@ -12,5 +12,6 @@ data:
   # the exact symmetries mirror75 (turned) and mirror90 (gravity) were inconclusive after Holm
   # (docs/search.md).
   n_traj: 10000
+  max_traj: auto          # an undecided cell is rolled out again at 2x and 4x, as the sweeps' (docs/verdicts.md#more-trajectories)
 search:
   n_traj: 6000    # the search's own, from an independent stream

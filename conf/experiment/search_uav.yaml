@@ -12,6 +12,7 @@ defaults:
 experiment_name: search_uav
 data:
   n_traj: 5000
+  max_traj: auto          # an undecided cell is rolled out again at 2x and 4x, as the sweeps' (docs/verdicts.md#more-trajectories)
   stride: 10              # simulated at 10 Hz, recorded at 1 Hz, as the sweep's
 search:
   n_traj: 4000
