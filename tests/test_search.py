@@ -239,16 +239,18 @@ def test_a_certified_cell_is_the_sweeps_cell():
 
 def test_the_pusher_searchs_identity_is_the_pusher_sweeps_cell():
     """The pusher's search certifies at the sweep's size and growth (data.max_traj), so the
-    identity cell, which both run, is one cell: a search after ``+experiment=pusher`` reuses it.
+    cells both run (the identity and rotate) are one: a search after ``+experiment=pusher``
+    reuses them.
     (Its max_traj once differed, null against auto, and the two keys with it.)"""
     from symsweep.search.certify import cell_config
     from symsweep.sweep.systems import cell_key
     from tests.helpers.config import compose_config
 
     cfg = _search_config("+experiment=search_pusher")
-    swept = compose_config("+experiment=pusher", "policy=random_pusher", "transform=identity")
-    assert cfg.data.max_traj == swept.data.max_traj == "auto"
-    assert cell_key(cell_config(cfg, "identity")) == cell_key(swept)
+    for spec in ("identity", "rotate"):
+        swept = compose_config("+experiment=pusher", "policy=random_pusher", f"transform={spec}")
+        assert cfg.data.max_traj == swept.data.max_traj == "auto"
+        assert cell_key(cell_config(cfg, spec)) == cell_key(swept), spec
 
 
 def test_search_reads_a_recorded_datasets_search_part(tmp_path):

@@ -13,7 +13,7 @@ defaults:
 
 experiment_name: search_pusher
 data:
-  n_traj: 10000           # the certificate's: the pusher sweep's size, so its cells are the sweep's (reused)
+  n_traj: 10000           # the certificate's: the pusher sweep's size and growth, so the cells both run (identity, rotate) are one
   max_traj: auto          # an undecided cell is rolled out again at 2x and 4x, as the sweeps' (docs/verdicts.md#more-trajectories)
 search:
   n_traj: 6000            # the search's own, from an independent stream
