@@ -58,6 +58,7 @@ sys.path[:0] = [str(ROOT / "src"), str(ROOT)]
 from hydra import compose, initialize_config_dir  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
+from symsweep.data.cache import file_lock  # noqa: E402
 from symsweep.data.store import atomic_path  # noqa: E402
 from symsweep.groups.algebra import INF, OTHER, TRANSLATION, Group, element  # noqa: E402
 from symsweep.groups.summary import summarise_group  # noqa: E402
@@ -118,10 +119,12 @@ def read_record(path: Path) -> list[dict]:
 
 def append_record(path: Path, entry: dict) -> None:
     """Add ``entry`` to the record: the whole file rewritten to a temporary and renamed, so an
-    interrupted write leaves the record as it was."""
-    text = "".join(json.dumps(e, sort_keys=True) + "\n" for e in [*read_record(path), entry])
-    with atomic_path(path) as tmp:
-        tmp.write_text(text)
+    interrupted write leaves the record as it was, under a lock, so that two calibrations (of
+    two systems, say) writing one record at once both keep their seeds."""
+    with file_lock(path):
+        text = "".join(json.dumps(e, sort_keys=True) + "\n" for e in [*read_record(path), entry])
+        with atomic_path(path) as tmp:
+            tmp.write_text(text)
 
 
 def recorded(entries: list[dict], key: str) -> dict[int, dict]:

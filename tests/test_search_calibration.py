@@ -91,7 +91,8 @@ def test_a_rerun_skips_the_recorded_seeds_of_its_procedure_only(tmp_path):
     for entry in (_entry(0, "p"), _entry(1, "p", outside=True), _entry(2, "q"), _entry(1, "p")):
         bench.append_record(record, entry)
     assert [json.loads(line)["seed"] for line in record.read_text().splitlines()] == [0, 1, 2, 1]
-    assert list(record.parent.iterdir()) == [record]  # no temporary left beside it
+    beside = sorted(p.name for p in record.parent.iterdir())
+    assert beside == ["calibration.jsonl", "calibration.jsonl.lock"]  # no temporary left beside it
     done = bench.recorded(bench.read_record(record), "p")
     assert sorted(done) == [0, 1] and done[1]["outside"] is False  # a seed's last entry counts
     results, todo = bench.plan([0, 1, 2, 3], done)
