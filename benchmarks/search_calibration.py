@@ -170,9 +170,8 @@ def run_seed(experiment: str, seed: int, overrides: list[str]) -> dict:
     summary = summarise_group(str(cfg.env.name), str(cfg.policy.name), "observational", frame,
                               [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best])
     broken = [f"{r.transform} ({r.verdict})" for r in best if r.verdict != SYMMETRIC]
-    # cells decided on more trajectories than the first size (data.max_traj): what power cost
-    first = min((r.n_test for r in best), default=0)
-    grown = [f"{r.transform} ({r.n_test} test)" for r in best if r.n_test > first]
+    # cells decided on more trajectories than data.n_traj (data.max_traj): what power cost
+    grown = [f"{r.transform} ({r.n_traj} trajectories)" for r in best if r.n_traj > int(cfg.data.n_traj)]
     line = (f"seed {seed}: exact group {summary.description}; certified {', '.join(certified) or 'none'}; "
             f"outside the true group: {', '.join(out) or 'none'}; not certified: {', '.join(broken) or 'none'}; "
             f"decided on more trajectories: {', '.join(grown) or 'none'}; {wall:.0f} s")
