@@ -138,11 +138,13 @@ def plan(seeds: list[int], done: dict[int, dict]) -> tuple[list[dict], list[int]
 
 
 def commit() -> str:
-    """The checkout's commit (with ``+dirty`` for uncommitted changes), beside each entry."""
+    """The checkout's commit (with ``+dirty`` for uncommitted changes to the code), beside each entry."""
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                               text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+        # the record itself changes with every seed: it does not make the code dirty
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                f":!{RECORD.parent.relative_to(ROOT)}"], cwd=ROOT,
                                capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
