@@ -23,7 +23,7 @@ from symsweep.search.optimise import (
     search_family,
 )
 from symsweep.util.errors import ConfigError, DataError
-from tests.helpers.cli import run_cli
+from tests.helpers.cli import ONE_SPLIT, run_cli
 
 PLANE = Schema(Frame(dim=2, axes=("x", "y")), (Field("pos", "point", ("x", "y")),))
 SPACE = Schema(Frame(dim=3, axes=("x", "y", "z")), (Field("pos", "point", ("x", "y", "z")),))
@@ -188,7 +188,7 @@ def test_search_cli_finds_the_turned_billiards_lines(workdir):
     r = run_cli(["-m", "symsweep.search", "+experiment=search_billiard_turned", "search.n_traj=600",
                  "data.n_traj=300", "search.grid_deg={mirror:5,rot:10}", "search.n_perm=50",
                  "discriminator.max_steps=9", "data.rollout_workers=1",
-                 "sensitivity.enabled=false", "control.initial_state=false", "trees.max_iter=20"], workdir)
+                 "sensitivity.enabled=false", "control.initial_state=false", "trees.max_iter=20", *ONE_SPLIT], workdir)
     assert r.returncode == 0, r.stderr[-3000:]
     out = workdir / "outputs" / "search_billiard_turned"
     lines = (out / "search.md").read_text()
@@ -209,6 +209,12 @@ def test_search_cli_finds_the_turned_billiards_lines(workdir):
     assert len(children) == 9  # identity, 4 mirrors, 3 rotations, rotate
     assert "search.png" in [a.path for a in client.list_artifacts(parents[0].info.run_id)]
     assert len(list((workdir / "data" / "search" / "billiard_turned" / "random").glob("*.json"))) == 1
+    # group.yaml as for a sweep: export reads the search's parent. At this size nothing is
+    # certified, so it refuses the trivial group, naming the search's system (a certified
+    # search's group.yaml, D1 from mirror90 on the gravity billiard: docs/search.md).
+    r = run_cli(["-m", "symsweep.export", "search_billiard_turned", "--env", "billiard_turned", "--policy", "random"],
+                workdir)
+    assert r.returncode == 2 and "billiard_turned/random (observational)" in r.stderr and "trivial" in r.stderr, r.stderr
 
 
 # ---------------------------------------------------------------------- the edge
