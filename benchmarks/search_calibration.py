@@ -62,7 +62,7 @@ from symsweep.data.cache import file_lock  # noqa: E402
 from symsweep.data.store import atomic_path  # noqa: E402
 from symsweep.groups.algebra import INF, OTHER, TRANSLATION, Group, element  # noqa: E402
 from symsweep.groups.summary import summarise_group  # noqa: E402
-from symsweep.search.run import search  # noqa: E402
+from symsweep.search.run import SEARCH_SCHEME, search  # noqa: E402
 from symsweep.sweep.grid import config_dir  # noqa: E402
 from symsweep.sweep.systems import make_schema  # noqa: E402
 from symsweep.util.seeding import content_hash  # noqa: E402
@@ -93,14 +93,15 @@ RECORD = ROOT / "benchmarks" / "records" / "search_calibration.jsonl"
 
 def procedure(experiment: str, overrides: list[str]) -> str:
     """The hash that names what is calibrated: the composed search config, less its seed, its
-    paths and its MLflow store (which a seed's run sets), so two seeds of one procedure share it
-    and any change to a default or an override gives another."""
+    paths and its MLflow store (which a seed's run sets), with the search's scheme version
+    (``SEARCH_SCHEME``, bumped when what the search computes changes), so two seeds of one
+    procedure share it and any change to a default, an override or the search gives another."""
     with initialize_config_dir(str(config_dir()), version_base="1.3"):
         cfg = compose("search", [f"+experiment={experiment}", *overrides])
     tree = OmegaConf.to_container(cfg, resolve=False)
     for key in ("seed", "paths", "mlflow", "hydra"):
         tree.pop(key, None)
-    return content_hash(tree)
+    return content_hash({"config": tree, "search_scheme": SEARCH_SCHEME})
 
 
 def read_record(path: Path) -> list[dict]:
@@ -186,6 +187,8 @@ def rates(experiment: str, entries: list[dict]) -> str:
     """The two rates over ``entries``, the outside rate with its exact 95% interval."""
     group, _ = TRUE_GROUPS[experiment]
     n = len(entries)
+    if n == 0:
+        return f"{experiment}: no seeds"
     outside = sum(e["outside"] for e in entries)
     whole = sum(e["whole"] for e in entries)
     ci = binomtest(outside, n).proportion_ci(0.95, method="exact")

@@ -76,6 +76,8 @@ def test_the_procedure_is_the_config_less_its_seed_and_paths():
                                                              "mlflow.tracking_uri=sqlite:///x.db"])
     assert base != bench.procedure("search_billiard_turned", ["data.n_traj=4000", "data.max_traj=null"])
     assert base != bench.procedure("search_billiard_gravity", ["data.n_traj=4000"])
+    bench.SEARCH_SCHEME += 1  # a changed search is another procedure too
+    assert base != bench.procedure("search_billiard_turned", ["data.n_traj=4000"])
 
 
 def _entry(seed: int, key: str, outside: bool = False, whole: bool = True) -> dict:
@@ -99,6 +101,7 @@ def test_a_rerun_skips_the_recorded_seeds_of_its_procedure_only(tmp_path):
     assert [e["seed"] for e in results] == [0, 1] and todo == [2, 3]  # seed 2 is another procedure's
     assert bench.plan([0, 1], {}) == ([], [0, 1])  # --fresh
     assert "2 seeds (0, 1)" in bench.rates("search_billiard_turned", results)
+    assert bench.rates("search_billiard_turned", []) == "search_billiard_turned: no seeds"
     assert ": 0/2 (exact 95% interval [0.000, 0.842]); exact group is the true group: 2/2" in bench.rates(
         "search_billiard_turned", results)
 
