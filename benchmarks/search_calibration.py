@@ -208,8 +208,10 @@ def main() -> None:
                         help="seeds run at once, each in its own process (one core each)")
     parser.add_argument("--record", type=Path, default=RECORD,
                         help="the JSON lines file finished seeds are kept in, and skipped from")
-    parser.add_argument("--fresh", action="store_true", help="run every seed, even those already recorded")
-    parser.add_argument("--report", action="store_true",
+    # --report runs nothing and --fresh runs every seed: together they would contradict each other
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--fresh", action="store_true", help="run every seed, even those already recorded")
+    mode.add_argument("--report", action="store_true",
                         help="run nothing: the rates over every seed recorded for this procedure")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. data.n_traj=4000")
     args = parser.parse_args()
