@@ -63,6 +63,7 @@ from symsweep.data.store import atomic_path  # noqa: E402
 from symsweep.groups.algebra import INF, OTHER, TRANSLATION, Group, element  # noqa: E402
 from symsweep.groups.summary import summarise_group  # noqa: E402
 from symsweep.search.run import SEARCH_SCHEME, search  # noqa: E402
+from symsweep.sweep.cell import CELL_SCHEME  # noqa: E402
 from symsweep.sweep.grid import config_dir  # noqa: E402
 from symsweep.sweep.systems import make_schema  # noqa: E402
 from symsweep.util.seeding import content_hash  # noqa: E402
@@ -94,14 +95,15 @@ RECORD = ROOT / "benchmarks" / "records" / "search_calibration.jsonl"
 def procedure(experiment: str, overrides: list[str]) -> str:
     """The hash that names what is calibrated: the composed search config, less its seed, its
     paths and its MLflow store (which a seed's run sets), with the search's scheme version
-    (``SEARCH_SCHEME``, bumped when what the search computes changes), so two seeds of one
-    procedure share it and any change to a default, an override or the search gives another."""
+    (``SEARCH_SCHEME``, bumped when what the search computes changes) and the cells' (``CELL_SCHEME``,
+    bumped when what a cell or its re-runs decide changes), so two seeds of one procedure share it
+    and any change to a default, an override, the search or the certificate gives another."""
     with initialize_config_dir(str(config_dir()), version_base="1.3"):
         cfg = compose("search", [f"+experiment={experiment}", *overrides])
     tree = OmegaConf.to_container(cfg, resolve=False)
     for key in ("seed", "paths", "mlflow", "hydra"):
         tree.pop(key, None)
-    return content_hash({"config": tree, "search_scheme": SEARCH_SCHEME})
+    return content_hash({"config": tree, "search_scheme": SEARCH_SCHEME, "cell_scheme": CELL_SCHEME})
 
 
 def read_record(path: Path) -> list[dict]:

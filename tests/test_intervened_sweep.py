@@ -85,16 +85,37 @@ def test_a_confounded_billiard_cell_is_decided_interventionally_and_not_matched(
     assert "billiard/random/translate_x/seed0: confounded" in off.stdout and ", reused)" in off.stdout
 
 
-def test_a_rerun_records_the_share_it_was_tested_at(workdir):
-    """With ``data.max_traj`` set, a raw cell tests at its first look's share of the level (½),
-    and its ``@intervened`` re-run at the whole level (one test at one size). The report divides
-    each run's recomputed equivalence p by the share the run records, so the re-run must record
-    its own (1), not the raw cell's: recording ½ halved the re-run's power to read symmetric (the
-    UAV's rl translate_y@intervened read inconclusive at 49.5%, trees 51.5%, by it)."""
-    overrides = [o for o in TINY if not o.startswith(("transform=", "data.max_traj"))]
-    r = run_cli(["-m", "symsweep", *overrides, "transform=identity,translate_x", "data.max_traj=1200", "-m"], workdir)
+# A confounded cell whose re-run cannot decide at the first size: a shift by 0.4 moves billiard's
+# starts out of their disc (the initial-state control sees it at once), but over 4 steps of a
+# slow ball (speed_std 0.1) almost none reaches a wall, so the shifted and the re-simulated
+# balls move alike and, with no planted control, the re-run can only read inconclusive.
+GROWS = [*ONE_SPLIT[:1], "transform=translate_by", "transform.offset=0,0.4", "env.sim.horizon=4",
+         "env.sim.speed_std=0.1", "data.n_traj=100", "data.max_traj=400", "discriminator.min_steps=40",
+         "discriminator.max_steps=120", "sensitivity.enabled=false", "hydra/launcher=basic",
+         "experiment_name=intervened"]
+
+
+def test_an_undecided_re_run_grows_as_the_raw_cell_does(workdir):
+    """With ``data.max_traj`` set, an ``@intervened`` re-run left inconclusive is tested again at
+    each larger planned size, spending at each the share of the level the raw cell's plan gave
+    it (½ at n, ¼ at 2n and at 4n). The run records the share and the size that decided it, so
+    the report pays for the looks; a rerun of the sweep trains nothing."""
+    r = run_cli(["-m", "symsweep", *GROWS, "-m"], workdir)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    out = r.stdout + r.stderr
+    assert "shift0.4_x@intervened/seed0: inconclusive among the sweep's 2 cells at 100 trajectories; rolling out 200" in out
+    assert "shift0.4_x@intervened/seed0: inconclusive among the sweep's 2 cells at 200 trajectories; rolling out 400" in out
+    table = read_table(workdir / "outputs/intervened/table.csv")
+    raw, rerun = table[("billiard", "random", "shift0.4_x")], table[("billiard", "random", "shift0.4_x@intervened")]
+    assert raw["verdict"] == "confounded" and int(raw["n_traj"]) == 100, raw  # a confounded raw cell is final
+    assert rerun["verdict"] == "inconclusive" and int(rerun["n_traj"]) == 400, rerun
     cells = _cells(workdir, _parent(workdir))
-    assert cells["translate_x"].data.tags["symsweep.verdict"] == "confounded"
-    assert cells["translate_x"].data.metrics["look_share"] == 0.5
-    assert cells["translate_x@intervened"].data.metrics["look_share"] == 1.0
+    first, grown = cells["shift0.4_x"], cells["shift0.4_x@intervened"]
+    assert first.data.metrics["look_share"] == 0.5 and grown.data.metrics["look_share"] == 0.25
+    assert grown.data.params["test.mode"] == "interventional" and grown.data.params["n_traj"] == "400"
+    assert grown.data.tags["symsweep.data_hash"] != first.data.tags["symsweep.data_hash"]  # the 4n rollout's
+
+    again = run_cli(["-m", "symsweep", *GROWS, "-m"], workdir)
+    assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    assert "billiard/random/shift0.4_x@intervened/seed0: inconclusive (" in again.stdout
+    assert ", ran)" not in again.stdout, again.stdout[-2000:]

@@ -9,6 +9,7 @@ import pytest
 from symsweep.stages.discriminate import CellResult
 from symsweep.stages.scoring import outcome
 from symsweep.stages.spec import VerdictSpec
+from symsweep.sweep.cell import rerun_key
 from symsweep.sweep.looks import planned_sizes, shares
 from symsweep.sweep.systems import resolve_cell
 from symsweep.util.errors import ConfigError
@@ -43,6 +44,24 @@ def test_every_look_is_the_same_cell_at_a_larger_size_and_knows_how_many_there_a
     assert len({spec.key} | {look.source.key for look in spec.looks}) == 3  # its own rollout at each size
     plain = resolve_cell(compose_config(f"paths.data={tmp_path}", "data.n_traj=1000"))
     assert plain.test.look_share == 1.0 and not plain.looks and plain.key != spec.key
+
+
+def test_a_re_run_planned_to_grow_has_a_key_of_its_own(tmp_path):
+    """A re-run that may grow spends a share of the level at each size, so it is another
+    procedure than one test at the whole level: its key must differ, or a sweep would reuse a
+    re-run recorded the other way. With no data.max_traj the key is the one it always was."""
+    def cell(*overrides):
+        return resolve_cell(compose_config(f"paths.data={tmp_path}", "transform=translate_x", *overrides))
+
+    plain = cell("data.n_traj=1000")
+    assert plain.intervened_key and rerun_key((plain,), plain.intervened_key) == plain.intervened_key
+    ladder = (spec := cell("data.n_traj=1000", "data.max_traj=4000"), *spec.looks)
+    keys = [rerun_key(ladder[i:], ladder[i].intervened_key) for i in range(3)]
+    assert len(set(keys)) == 3 and plain.intervened_key not in keys
+    # Started at the last size, at its quarter of the level, it is still not that size's plain re-run,
+    # though it tests the same data the same way.
+    last = cell("data.n_traj=4000")
+    assert ladder[2].intervened_key == last.intervened_key and keys[2] != last.intervened_key
 
 
 @pytest.mark.parametrize("most, refused", [("9000", True), ("auto", False)])

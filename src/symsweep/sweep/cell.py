@@ -12,12 +12,20 @@ declares where its starts lie. Matching is skipped where the interventional re-r
 it keeps only the starts the classes share, and would spend a share of Holm's level on the
 weaker answer. Each re-run is a child run of the sweep beside the raw cell, with a key of its
 own, so a rerun of the sweep reuses it.
+
+A re-run grows as the raw cell does (``data.max_traj``, :mod:`symsweep.sweep.looks`): it starts
+at the size the raw cell was decided at and, while it stays inconclusive or underpowered, is
+tested again at each larger planned size. At each size it spends the share of the level the
+raw cell's plan gave that size, whatever size it starts at: where it starts depends on the
+raw cell's data, and fixed shares keep its p-values valid whatever chose the start and the stop
+(their sum over the sizes it may use is at most 1).
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from symsweep.data.labelled import Labelled
@@ -43,9 +51,16 @@ from symsweep.tracking.runs import (
 )
 from symsweep.util.errors import DataError
 from symsweep.util.progress import progress_bar
+from symsweep.util.seeding import content_hash
 from symsweep.verdicts.rule import CONFOUNDED
 
 log = logging.getLogger(__name__)
+
+#: Bump when what a cell or its re-runs decide from the same config changes. Cell keys carry
+#: content, not this (each change that needs it gives a key of its own, as :func:`rerun_key`
+#: does); a calibration does (benchmarks/search_calibration.py), so that seeds run under an
+#: older scheme are not counted with newer ones. 2: re-runs grow (data.max_traj).
+CELL_SCHEME = 2
 
 
 #: A run's dataset inputs: context -> (file, content hash, profile).
@@ -75,25 +90,50 @@ def variant_name(spec: CellSpec, variant: str = "") -> str:
     return run_name(spec.env_name, spec.policy_name, spec.transform + variant, spec.seed, spec.test.mode)
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """One size of a cell or of a re-run, ready to test: the spec it was resolved to, its data
+    and files, the test it makes there, and what its run records beside the cell's params."""
+
+    spec: CellSpec
+    data: Labelled
+    inputs: Inputs
+    test: TestSpec
+    extra: dict = field(default_factory=dict)
+
+
+#: How a cell or re-run gets its data at one planned size; None: no test is possible there.
+Prepare = Callable[[CellSpec], Prepared | None]
+
+
 def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
     summaries = []
     done = _finished(where, spec.key, variant_name(spec))
     loaded: tuple[Labelled, Inputs] | None = None
     if done is None:
         loaded = _labelled(spec)
-        result = _record(where, spec, spec.key, "", *loaded)
+        result = _record(where, spec.key, "", (spec, *spec.looks), _raw, Prepared(spec, *loaded, spec.test))
         done = CellSummary(variant_name(spec), result.verdict, result.test.accuracy, "ran", result.n_traj)
     summaries.append(done)
-    verdict = done.verdict
-    # A cell a larger size decided is re-run at that size (data.max_traj).
-    decided = next((look for look in spec.looks if look.source.n_traj == done.n_traj), None)
-    if decided is not None:
-        spec, loaded = decided, None
-    for variant in reruns(spec, verdict):
-        rerun = _intervened_rerun(spec, where) if variant == INTERVENED else _matched_rerun(spec, where, loaded)
+    # The re-runs start at the size that decided the cell, and may grow from there (data.max_traj).
+    ladder = (spec, *spec.looks)
+    at = next((i for i, look in enumerate(ladder) if look.source.n_traj == done.n_traj), 0)
+    sizes, loaded = ladder[at:], loaded if at == 0 else None
+    for variant in reruns(sizes[0], done.verdict):
+        rerun = _intervened_rerun(sizes, where) if variant == INTERVENED else _matched_rerun(sizes, where, loaded)
         if rerun is not None:
             summaries.append(rerun)
     return summaries
+
+
+def rerun_key(sizes: tuple[CellSpec, ...], key: str) -> str:
+    """A re-run's key: ``key`` (its first size's) where it is one test at the whole level, as
+    with no ``data.max_traj``; else that and its plan, the sizes it may grow to and each size's
+    share of the level, so that it is never confused with a re-run planned otherwise."""
+    if len(sizes) == 1 and sizes[0].test.look_share == 1.0:
+        return key
+    return content_hash({"rerun": key, "sizes": [s.source.n_traj for s in sizes],
+                         "shares": [s.test.look_share for s in sizes]})
 
 
 def reruns(spec: CellSpec, verdict: str) -> tuple[str, ...]:
@@ -106,33 +146,36 @@ def reruns(spec: CellSpec, verdict: str) -> tuple[str, ...]:
     return tuple(v for v, wanted in ((INTERVENED, intervened), (MATCHED, matched)) if wanted)
 
 
-def _intervened_rerun(spec: CellSpec, where: Where) -> CellSummary:
-    """The confounded cell again, interventionally: on its own splits and labels, class 1
-    re-simulated from g applied to the starts, so both classes start alike (stages/intervene)."""
-    name = variant_name(spec, INTERVENED)
-    done = _finished(where, spec.intervened_key, name)
-    if done is not None:
-        return done
+def _raw(spec: CellSpec) -> Prepared:
+    """The raw cell at one planned size."""
+    return Prepared(spec, *_labelled(spec), spec.test)
+
+
+def _intervened(spec: CellSpec) -> Prepared:
+    """The cell at one planned size, interventionally: class 1 re-simulated from g applied to
+    that size's starts, on its own splits and labels (stages/intervene)."""
     assert spec.intervened is not None, "reruns() asks for @intervened only where it can run"
     rerun = replace(spec, labels=spec.intervened)
-    data, inputs = _labelled(rerun)
-    result = _record(where, rerun, spec.intervened_key, INTERVENED, data, inputs,
-                     test=replace(spec.test, mode=INTERVENTIONAL))
-    return CellSummary(name, result.verdict, result.test.accuracy, "ran")
+    return Prepared(rerun, *_labelled(rerun), replace(spec.test, mode=INTERVENTIONAL))
 
 
-def _matched_rerun(spec: CellSpec, where: Where, loaded: tuple[Labelled, Inputs] | None) -> CellSummary | None:
-    """The confounded cell again, on the trajectories whose starts both classes share.
-
-    ``loaded`` is the cell's labelled data if the raw cell just ran (else it is read back)."""
-    name = variant_name(spec, MATCHED)
-    if not spec.init_support:
-        log.warning("%s: initial states differ but env %s declares no init_support to match on", variant_name(spec), spec.env_name)
-        return None
-    done = _finished(where, spec.matched_key, name)
+def _intervened_rerun(sizes: tuple[CellSpec, ...], where: Where) -> CellSummary:
+    """The confounded cell again, interventionally, so both classes start alike, from the
+    first of ``sizes`` (the size that decided it) and growing through the rest."""
+    spec = sizes[0]
+    name, key = variant_name(spec, INTERVENED), rerun_key(sizes, spec.intervened_key)
+    done = _finished(where, key, name)
     if done is not None:
         return done
+    result = _record(where, key, INTERVENED, sizes, _intervened)
+    return CellSummary(name, result.verdict, result.test.accuracy, "ran", result.n_traj)
+
+
+def _matched(spec: CellSpec, loaded: tuple[Labelled, Inputs] | None = None) -> Prepared | None:
+    """The cell at one planned size, on the trajectories whose starts both classes share; None
+    where no matched test is possible there. ``loaded``: that size's data, if already read."""
     data, inputs = loaded or _labelled(spec)
+    name = variant_name(spec, MATCHED)
     try:
         matched = matched_subset(data, spec.labels.schema, list(spec.init_support), spec.seed)
     except DataError as e:
@@ -143,10 +186,31 @@ def _matched_rerun(spec: CellSpec, where: Where, loaded: tuple[Labelled, Inputs]
         log.warning("%s: every start already lies in init_support, so the confound is in fields it does not "
                     "cover; a matched test would repeat the raw one", name)
         return None
-    log.info("%s: matched initial states keep %d of %d trajectories", variant_name(spec), matched.trajs.n_traj, data.trajs.n_traj)
-    result = _record(where, spec, spec.matched_key, MATCHED, matched, inputs,
-                     {"matched_from": data.trajs.n_traj, "n_traj_matched": matched.trajs.n_traj})
-    return CellSummary(name, result.verdict, result.test.accuracy, "ran")
+    log.info("%s: matched initial states keep %d of %d trajectories", variant_name(spec), matched.trajs.n_traj,
+             data.trajs.n_traj)
+    return Prepared(spec, matched, inputs, spec.test,
+                    {"matched_from": data.trajs.n_traj, "n_traj_matched": matched.trajs.n_traj})
+
+
+def _matched_rerun(sizes: tuple[CellSpec, ...], where: Where, loaded: tuple[Labelled, Inputs] | None
+                   ) -> CellSummary | None:
+    """The confounded cell again, on the trajectories whose starts both classes share, from the
+    first of ``sizes`` and growing through the rest.
+
+    ``loaded`` is the first size's labelled data if the raw cell just ran (else it is read back)."""
+    spec = sizes[0]
+    name, key = variant_name(spec, MATCHED), rerun_key(sizes, spec.matched_key)
+    if not spec.init_support:
+        log.warning("%s: initial states differ but env %s declares no init_support to match on", variant_name(spec), spec.env_name)
+        return None
+    done = _finished(where, key, name)
+    if done is not None:
+        return done
+    first = _matched(spec, loaded)
+    if first is None:
+        return None
+    result = _record(where, key, MATCHED, sizes, _matched, first)
+    return CellSummary(name, result.verdict, result.test.accuracy, "ran", result.n_traj)
 
 
 def _labelled(spec: CellSpec) -> tuple[Labelled, Inputs]:
@@ -204,45 +268,50 @@ def _finished(where: Where, key: str, name: str) -> CellSummary | None:
     return None
 
 
-def _record(where: Where, spec: CellSpec, key: str, variant: str, data: Labelled, inputs: Inputs,
-            extra_params: dict | None = None, test: TestSpec | None = None) -> CellResult:
-    """Run the tests on ``data`` inside the cell's MLflow run, which records them (or the failure).
+def _record(where: Where, key: str, variant: str, sizes: tuple[CellSpec, ...], prepare: Prepare,
+            first: Prepared | None = None) -> CellResult:
+    """Test the cell (or re-run) inside its MLflow run, which records the result or the failure:
+    at the first of ``sizes`` (``first``, if its data is already read), and, while it stays
+    inconclusive or underpowered, at each larger one (data.max_traj, sweep/looks).
 
-    ``test`` is the test a re-run makes (``@intervened``: the interventional one); the run is
-    still tagged with the cell's own mode, so the report counts it in the cell's Holm family
+    A re-run's test (``@intervened``: the interventional one) is what ``prepare`` gives; its run
+    is still tagged with the cell's own mode, so the report counts it in the cell's Holm family
     and places it beside the cell, as a re-run of the same question."""
-    # A re-run is one test at one size: only the raw cell plans looks (data.max_traj).
-    test = replace(test or spec.test, look_share=1.0) if variant else spec.test
+    spec = sizes[0]
     name = variant_name(spec, variant)
     transform_name = spec.transform + variant
     mode = spec.test.mode
+    planned = at = first or prepare(spec)
+    assert at is not None, "a re-run that cannot test its first size is not recorded"
     tags = cell_tags(spec.env_name, spec.policy_name, transform_name, spec.seed, key, spec.pool_key, mode)
-    tags.update({DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1],
+    tags.update({DATA_HASH: at.inputs["rollout"][1], LABELLED_HASH: at.inputs["labelled"][1],
                  FRAME: frame_tag(spec.labels.schema.frame)})
     shown = display_name(spec.env_name, spec.policy_name, transform_name, spec.seed, mode)
     with where.tracker.cell_run(where.experiment_id, where.parent_id, shown, tags) as run:
-        result = _tested(spec, data, inputs, variant, test, transform_name)
-        # A raw cell left undecided is tested again on more trajectories (data.max_traj, sweep/looks).
-        planned = spec
-        for look in spec.looks if variant == "" else ():
+        result = _tested(at.spec, at.data, at.inputs, variant, at.test, transform_name)
+        for look in sizes[1:]:
             if not result.undecided_among(where.cells):
                 break
             log.info("%s: %s among the sweep's %d cells at %d trajectories; rolling out %d", name,
-                     result.verdict_among(where.cells), where.cells, data.trajs.n_traj, look.source.n_traj)
-            spec, (data, inputs) = look, _labelled(look)
-            result = _tested(spec, data, inputs, variant, spec.test, transform_name)
+                     result.verdict_among(where.cells), where.cells, at.data.trajs.n_traj, look.source.n_traj)
+            bigger = prepare(look)
+            if bigger is None:
+                break
+            at = bigger
+            result = _tested(at.spec, at.data, at.inputs, variant, at.test, transform_name)
+        data = at.data
         run.log(params={"env": spec.env_name, "policy": spec.policy_name, "transform": transform_name,
-                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **planned.params, "test.mode": test.mode,
-                        **(extra_params or {})},
+                        "seed": spec.seed, "n_traj": data.trajs.n_traj, **planned.spec.params,
+                        "test.mode": planned.test.mode, **at.extra},
                # interventional modes: how the transformed starts fared (stages/intervene)
-               # the share of the level this run's p-values were tested at: a re-run's own (1), or
-               # the deciding look's; the report divides the recomputed equivalence p by it
-               metrics=dict(data.trajs.meta.get("starts") or {})
-               | {"look_share": (test if variant else spec.test).look_share},
-               # the data the verdict was decided on, when a larger look decided it
-               tags={DATA_HASH: inputs["rollout"][1], LABELLED_HASH: inputs["labelled"][1]} if spec is not planned else None)
-        run.log_datasets(inputs)
-        run.log_result(result, name, planned.config_yaml)
+               # the share of the level the deciding size's p-values were tested at (1: one size);
+               # the report divides the recomputed equivalence p by it
+               metrics=dict(data.trajs.meta.get("starts") or {}) | {"look_share": at.test.look_share},
+               # the data the verdict was decided on, when a larger size decided it
+               tags={DATA_HASH: at.inputs["rollout"][1], LABELLED_HASH: at.inputs["labelled"][1]}
+               if at is not planned else None)
+        run.log_datasets(at.inputs)
+        run.log_result(result, name, planned.spec.config_yaml)
     t, i = result.test, result.init
     init_txt = f", initial states {i.accuracy:.1%} on {result.init_field} ({i.verdict})" if i is not None else ""
     trees = next((d.result.accuracy for d in result.discriminators if d.name == "trees"), None)
