@@ -8,7 +8,8 @@ transform's best answer. It prints, per seed and over the seeds:
 * **outside**: how many seeds certified ("symmetric") an element outside the system's true
   group, with its exact 95% interval. The issue's bar is at most 1 in 20;
 * **whole**: how many seeds' exact group (``groups.md``'s, from the certified cells) is the
-  true group itself;
+  true group itself, and, where the true group holds translations (the UAV's), how many also
+  certified each of them;
 * what each seed certified and broke, and its wall time.
 
 The true groups, by the physics (and each simulator's exact-symmetry tests):
@@ -76,6 +77,12 @@ TRUE_GROUPS = {
     "search_pusher": (Group(4, Fraction(0)), False),
     "search_uav": (Group(INF, Fraction(0)), True),
 }
+
+
+#: The translations each system's true group holds, one per frame axis: the exact group of
+#: ``groups.md`` is the group about the rotation axis and does not see them, so "whole" with its
+#: translations also asks that each of these be certified (a confounded one by its re-run).
+TRUE_TRANSLATIONS = {"search_uav": ("translate_x", "translate_y", "translate_z")}
 
 
 def inside(name: str, frame, group: Group, translations: bool) -> bool:
@@ -195,8 +202,15 @@ def rates(experiment: str, entries: list[dict]) -> str:
     whole = sum(e["whole"] for e in entries)
     ci = binomtest(outside, n).proportion_ci(0.95, method="exact")
     seeds = ", ".join(str(e["seed"]) for e in sorted(entries, key=lambda e: e["seed"]))
-    return (f"{experiment}, {n} seeds ({seeds}): certified an element outside {group.name}: {outside}/{n} "
-            f"(exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); exact group is the true group: {whole}/{n}")
+    row = (f"{experiment}, {n} seeds ({seeds}): certified an element outside {group.name}: {outside}/{n} "
+           f"(exact 95% interval [{ci.low:.3f}, {ci.high:.3f}]); exact group is the true group: {whole}/{n}")
+    needed = TRUE_TRANSLATIONS.get(experiment)
+    if needed:  # read from what each seed certified, so the seeds recorded before this count too
+        complete = [e for e in entries if e["whole"] and set(needed) <= set(e["certified"])]
+        missed = {e["seed"]: [t for t in needed if t not in e["certified"]] for e in entries if e not in complete}
+        row += (f"; and every translation ({', '.join(needed)}) certified too: {len(complete)}/{n}"
+                + "".join(f"; seed {seed} missed {', '.join(m) or 'the exact group'}" for seed, m in sorted(missed.items())))
+    return row
 
 
 def main() -> None:

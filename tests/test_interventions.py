@@ -20,6 +20,7 @@ from symsweep.stages.discriminate import (
     cached_initial_state_control,
     control_key,
     initial_state_control,
+    start_verdict,
 )
 from symsweep.stages.intervene import intervene
 from symsweep.stages.report import to_csv, to_markdown
@@ -32,6 +33,7 @@ from symsweep.util.errors import SchemaError
 from symsweep.util.seeding import rng_for
 from symsweep.verdicts.discriminator import DiscriminatorConfig
 from symsweep.verdicts.inputs import padded_features
+from symsweep.verdicts.rule import decide, inside_margin
 from tests.helpers.cli import ONE_SPLIT
 from tests.helpers.config import compose_config
 
@@ -275,6 +277,31 @@ def test_a_pusher_translation_reports_every_restarted_start_as_altered():
     _, turned = intervene(trajs, schema, parse_transform("c4", schema), 0, FRACTIONS, spec)
     assert shifted.altered == 1.0  # the tip moved, the joints did not
     assert turned.altered == 0.0
+
+
+def test_a_start_difference_confounds_on_its_p_value_alone_however_small():
+    """53% on 5,000 starts is a real difference (p ~ 1e-5) although its interval lies inside the
+    margin; the trajectory test, whose first step is the start, sees it as well and would call
+    the cell asymmetric on its p alone. So the control calls it apart at the same level, and the
+    cell is confounded and re-run, not read as a broken symmetry (the UAV search's translate_x)."""
+    rule = VerdictSpec()
+    small, none = decide(2650, 5000), decide(2500, 5000)
+    assert inside_margin(small.ci_low, small.ci_high, rule.margin) and small.p_value < 1e-4
+    assert start_verdict(2 * small.p_value, [small, none], rule) == "asymmetric"
+    assert start_verdict(2 * none.p_value, [none, decide(2520, 5000)], rule) == "symmetric"
+    unsure = decide(60, 100)  # 60%: p 0.03, and an interval far wider than the margin
+    assert start_verdict(unsure.p_value, [unsure], rule) == "inconclusive"
+
+
+def test_the_cells_that_run_the_start_control_are_keyed_by_its_rule(tmp_path, monkeypatch):
+    from symsweep.sweep import systems
+
+    def key(*overrides):
+        return resolve_cell(compose_config(f"paths.data={tmp_path}", "transform=translate_x", *overrides)).key
+
+    with_control, without = key(), key("control.initial_state=false")
+    monkeypatch.setattr(systems, "CONFOUND_RULE", systems.CONFOUND_RULE + 1)
+    assert key() != with_control and key("control.initial_state=false") == without
 
 
 def test_the_initial_state_control_is_symmetric_by_construction_in_the_interventional_mode():

@@ -106,6 +106,22 @@ def test_a_rerun_skips_the_recorded_seeds_of_its_procedure_only(tmp_path):
         "search_billiard_turned", results)
 
 
+def test_the_uavs_whole_group_asks_for_its_translations_too():
+    """groups.md's exact group is the group about the axis; a seed that left a translation
+    uncertified found O(2) but not the whole true group, and the row says which it missed."""
+    bench = _benchmark()
+    rotations = ["identity", "rotate_z", "rotate_z+reflect_x"]
+    seeds = [_entry(0, "p") | {"experiment": "search_uav", "certified": [*rotations, "translate_x", "translate_y",
+                                                                          "translate_z"]},
+             _entry(1, "p") | {"experiment": "search_uav", "certified": [*rotations, "translate_y", "translate_z"]},
+             _entry(2, "p", whole=False) | {"experiment": "search_uav", "certified": ["identity"]}]
+    row = bench.rates("search_uav", seeds)
+    assert "exact group is the true group: 2/3" in row
+    assert "every translation (translate_x, translate_y, translate_z) certified too: 1/3" in row
+    assert "seed 1 missed translate_x" in row and "seed 2 missed translate_x, translate_y, translate_z" in row
+    assert "translation" not in bench.rates("search_billiard_turned", [_entry(0, "p")])
+
+
 def test_a_damaged_record_is_named_with_its_line(tmp_path):
     bench = _benchmark()
     record = tmp_path / "calibration.jsonl"

@@ -8,7 +8,8 @@ Two tests run on the same splits:
   is decided on all six together (:func:`symsweep.verdicts.rule.cell_verdict`);
 * the **initial-state control**: the GRU on the first step alone. The method is only a
   test of the dynamics when the transform leaves the initial distribution unchanged; if the
-  control can tell the starts apart, the verdict is ``confounded``. It runs on all fed fields
+  control can tell the starts apart (at the level the trajectory test uses, however small the
+  difference: :func:`start_verdict`), the verdict is ``confounded``. It runs on all fed fields
   together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
   start position under a translation) is easily lost among many unrelated features.
 
@@ -75,6 +76,12 @@ log = logging.getLogger(__name__)
 #: but the last may spend (Bonferroni over those K - 2 looks); the final test keeps the rest.
 #: A cell decided on the folds scored so far stops there and skips the remaining trainings.
 FOLD_LOOK_SHARE = 0.1
+
+#: How the initial-state control calls the starts apart (:func:`start_verdict`). 2: by its
+#: corrected p alone, as the trajectory test calls a cell asymmetric; 1 also asked that the
+#: interval leave the margin. In the control's cache key and in every cell key that runs the
+#: control (sweep/systems), so nothing decided by another rule is reused.
+CONFOUND_RULE = 2
 
 
 @dataclass(frozen=True)
@@ -271,7 +278,7 @@ def control_key(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Sche
     folds = {"folds": spec.folds, "fold_val": spec.fold_val, "crossfit": "chained"} if spec.folds > 1 else {}  # folds=1: keys as before
     return arrays_hash([x[:, :1], np.minimum(lengths, 1), data.label, data.split],
                        {"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
-                        "seed": spec.seed, **folds}, length=16)
+                        "seed": spec.seed, "confound_rule": CONFOUND_RULE, **folds}, length=16)
 
 
 def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Schema,
@@ -323,11 +330,21 @@ def initial_state_control(
         results.append((name, res))
     name, best = min(results, key=lambda r: r[1].p_value)
     p = min(1.0, best.p_value * len(results))
-    margin, alpha = verdict.margin, verdict.alpha
-    if p < alpha and not inside_margin(best.ci_low, best.ci_high, margin):
-        verdict = ASYMMETRIC
-    elif all(inside_margin(r.ci_low, r.ci_high, margin) for _, r in results):
-        verdict = SYMMETRIC
-    else:
-        verdict = INCONCLUSIVE
-    return replace(best, p_value=p, verdict=verdict), name
+    return replace(best, p_value=p, verdict=start_verdict(p, [r for _, r in results], verdict)), name
+
+
+def start_verdict(p: float, tests: list[TestResult], verdict: VerdictSpec) -> str:
+    """The initial-state control's verdict, from its Bonferroni-corrected p and its tests.
+
+    Asymmetric (so the cell is confounded) whenever ``p`` is below alpha, as the trajectory
+    test calls a cell asymmetric on its p-values alone. A start difference too small for its
+    interval to leave the margin is still one the trajectory test can see, since every
+    trajectory begins with its start; confounding asked for more (the interval outside the
+    margin, rule 1), and on the UAV search a translation, a symmetry of the physics whose starts
+    it shifts a little, read asymmetric so, where it should have been re-run. Symmetric only
+    if every test's interval lies inside the margin; else inconclusive."""
+    if p < verdict.alpha:
+        return ASYMMETRIC
+    if all(inside_margin(t.ci_low, t.ci_high, verdict.margin) for t in tests):
+        return SYMMETRIC
+    return INCONCLUSIVE

@@ -59,8 +59,9 @@ log = logging.getLogger(__name__)
 #: Bump when what a cell or its re-runs decide from the same config changes. Cell keys carry
 #: content, not this (each change that needs it gives a key of its own, as :func:`rerun_key`
 #: does); a calibration does (benchmarks/search_calibration.py), so that seeds run under an
-#: older scheme are not counted with newer ones. 2: re-runs grow (data.max_traj).
-CELL_SCHEME = 2
+#: older scheme are not counted with newer ones. 2: re-runs grow (data.max_traj). 3: a start
+#: difference confounds a cell on its p-value alone (stages/discriminate.CONFOUND_RULE).
+CELL_SCHEME = 3
 
 
 #: A run's dataset inputs: context -> (file, content hash, profile).

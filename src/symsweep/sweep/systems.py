@@ -25,6 +25,7 @@ from symsweep.policies.base import Policy
 from symsweep.schema.fields import Schema
 from symsweep.schema.parse import parse_schema
 from symsweep.schema.transforms import Transform, parse_transform
+from symsweep.stages.discriminate import CONFOUND_RULE
 from symsweep.stages.rollout import ROLLOUT_SCHEME
 from symsweep.stages.spec import (
     AUTO_FOLDS,
@@ -252,8 +253,9 @@ def _cell_content(cfg: DictConfig, variant: str, inputs: Fingerprint) -> dict:
         "verdict": plain(cfg.verdict),
         "trees": {k: v for k, v in plain(cfg.trees).items() if k != "num_threads"},
         "sensitivity": plain(cfg.sensitivity),
-        # Whether a re-run follows decides nothing of the cell itself (the re-runs have keys of their own).
-        "control": {k: v for k, v in plain(cfg.control).items() if k != "intervene"},
+        # Whether a re-run follows decides nothing of the cell (re-runs have keys of their own); the confound rule does.
+        "control": {k: v for k, v in plain(cfg.control).items() if k != "intervene"}
+        | ({"confound_rule": CONFOUND_RULE} if cfg.control.initial_state else {}),
         "seed": int(cfg.seed),
         "inputs": input_fingerprint(cfg) if inputs is None else inputs,
         "variant": variant,
@@ -281,15 +283,11 @@ def resolve_source(cfg: DictConfig, inputs: Fingerprint = None) -> Source:
         return resolve_minari(cfg, inputs, schema, lambda key: _rollout_path(cfg, key))
     if cfg.env.get("path"):
         if cfg.policy.get("agent") is not None:
-            raise SchemaError(
-                f"env {cfg.env.name} replays recorded trajectories, so policy {cfg.policy.name!r} would never run; "
-                "use policy=recorded"
-            )
+            raise SchemaError(f"env {cfg.env.name} replays recorded trajectories, so policy {cfg.policy.name!r} "
+                              "would never run; use policy=recorded")
         t_column = cfg.env.get("t_column")
         id_column = cfg.env.get("traj_id_column", "traj_id")
-        key = content_hash(
-            {"files": inputs, "columns": schema.columns, "t": t_column, "id": id_column}
-        )
+        key = content_hash({"files": inputs, "columns": schema.columns, "t": t_column, "id": id_column})
         return DatasetSpec(
             env_name=str(cfg.env.name), policy_name=str(cfg.policy.name), files=tuple(dataset_files(cfg.env)),
             schema=schema, t_column=t_column, id_column=str(id_column), seed=int(cfg.seed), key=key,
