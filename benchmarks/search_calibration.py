@@ -35,7 +35,7 @@ procedure: a hash of the composed config less its seed and paths, so a changed d
 ``data.max_traj``) or override starts a new row instead of mixing two procedures. A rerun
 skips the seeds the record already holds for that procedure and counts them in the rates
 (``--fresh`` runs them again); ``--report`` runs nothing and prints the rates over every seed
-recorded for it.
+recorded for it, or, with ``--procedure KEY``, for a procedure recorded under an older scheme.
 """
 
 from __future__ import annotations
@@ -229,6 +229,9 @@ def main() -> None:
     mode.add_argument("--fresh", action="store_true", help="run every seed, even those already recorded")
     mode.add_argument("--report", action="store_true",
                         help="run nothing: the rates over every seed recorded for this procedure")
+    parser.add_argument("--procedure", default="",
+                        help="with --report: a recorded procedure's key, in place of the one the current code and "
+                             "overrides hash to (a row measured before a scheme changed)")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. data.n_traj=4000")
     args = parser.parse_args()
     if args.jobs < 1:
@@ -238,8 +241,10 @@ def main() -> None:
                  else list(range(args.first_seed, args.first_seed + args.seeds)))
     except ValueError:
         parser.error(f"--seed-list must be whole numbers separated by commas, got {args.seed_list!r}")
-    key = procedure(args.experiment, args.overrides)
-    done = recorded(read_record(args.record), key)
+    if args.procedure and not args.report:
+        parser.error("--procedure names a recorded row to report: use it with --report")
+    key = args.procedure or procedure(args.experiment, args.overrides)
+    done = recorded([e for e in read_record(args.record) if e["experiment"] == args.experiment], key)
     if args.report and not done:
         raise SystemExit(f"{args.record}: no seed of {args.experiment} is recorded under these overrides "
                          f"(procedure {key}): run without --report first")

@@ -14,7 +14,7 @@ from scipy.stats import beta
 
 from symsweep.data.labelled import TEST, TRAIN, VAL, Labelled
 from symsweep.data.trajectories import Trajectories
-from symsweep.stages.discriminate import accuracy_test, gru_scores
+from symsweep.stages.scoring import accuracy_test, gru_scores
 from symsweep.stages.spec import VerdictSpec
 from symsweep.util.errors import ConfigError
 from symsweep.verdicts.devices import resolve_device

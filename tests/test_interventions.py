@@ -293,6 +293,25 @@ def test_a_start_difference_confounds_on_its_p_value_alone_however_small():
     assert start_verdict(unsure.p_value, [unsure], rule) == "inconclusive"
 
 
+def test_the_start_control_finds_a_rare_blatant_start_difference_that_accuracy_cannot():
+    """The trajectory test judges a cell by every statistic of both discriminators, the tail
+    count among them, and the trees see each start among their summaries; so must the control,
+    or a start difference only they find reads as a broken symmetry. Here 3% of class 1 start
+    far outside every other start: accuracy cannot tell (a few points at most), the tails can."""
+    sys_, trajs, schema = _billiard_data(3000)
+    spec = InterventionSpec(mode=INTERVENTIONAL, system=sys_, stride=1, batch=4096)
+    data, _ = intervene(trajs, schema, parse_transform("translate_x", schema), 0, FRACTIONS, spec)
+    x, lengths = padded_features(data.trajs, schema)
+    disc = DiscriminatorConfig(min_steps=50, max_steps=100, eval_every=50, patience=100)
+    alike, _ = initial_state_control(x, lengths, data, schema, disc, VerdictSpec(), 0)
+    rare = np.flatnonzero(data.label == 1)[::33]  # 3% of class 1
+    x = x.copy()
+    x[rare, 0, :2] = 8.0  # the ball starts far outside the table
+    found, _ = initial_state_control(x, lengths, data, schema, disc, VerdictSpec(), 0)
+    assert alike.verdict != "asymmetric" and found.verdict == "asymmetric", (alike, found)
+    assert decide(found.correct, found.n).p_value > 0.01, found  # its accuracy alone would not have fired
+
+
 def test_the_cells_that_run_the_start_control_are_keyed_by_its_rule(tmp_path, monkeypatch):
     from symsweep.sweep import systems
 

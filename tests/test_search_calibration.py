@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -120,6 +122,24 @@ def test_the_uavs_whole_group_asks_for_its_translations_too():
     assert "every translation (translate_x, translate_y, translate_z) certified too: 1/3" in row
     assert "seed 1 missed translate_x" in row and "seed 2 missed translate_x, translate_y, translate_z" in row
     assert "translation" not in bench.rates("search_billiard_turned", [_entry(0, "p")])
+
+
+def test_a_row_recorded_under_an_older_scheme_is_reported_by_its_key(tmp_path):
+    """A changed scheme gives the current code another key, so a row measured before it is
+    reported by the key it was recorded under; running seeds under an old key is refused, as
+    is --report with --fresh (one runs nothing, the other everything)."""
+    bench = _benchmark()
+    record = tmp_path / "calibration.jsonl"
+    for seed in (3, 4):
+        bench.append_record(record, _entry(seed, "oldkey"))
+    cmd = [sys.executable, str(ROOT / "benchmarks" / "search_calibration.py"), "--experiment", "search_billiard_turned",
+           "--record", str(record)]
+    shown = subprocess.run([*cmd, "--report", "--procedure", "oldkey"], capture_output=True, text=True, timeout=300)
+    assert shown.returncode == 0, shown.stderr[-2000:]
+    assert "search_billiard_turned, 2 seeds (3, 4): certified an element outside D4: 0/2" in shown.stdout
+    for refused in (["--procedure", "oldkey"], ["--report", "--fresh"]):
+        r = subprocess.run([*cmd, *refused], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2 and ("--procedure" in r.stderr or "not allowed with" in r.stderr), r.stderr[-2000:]
 
 
 def test_a_damaged_record_is_named_with_its_line(tmp_path):

@@ -46,11 +46,9 @@ from symsweep.schema.fields import Schema
 from symsweep.stages.scoring import (
     Discriminated,
     EpochCallback,
-    accuracy_test,
     fold_parts,
     gru_scores,
     outcome,
-    pooled_accuracy_test,
     trees_scores,
 )
 from symsweep.stages.spec import OBSERVATIONAL, TestSpec, VerdictSpec, with_folds
@@ -68,6 +66,7 @@ from symsweep.verdicts.rule import (
     equivalence_alpha,
     inside_margin,
 )
+from symsweep.verdicts.summary_discriminator import TreesConfig
 from symsweep.verdicts.two_sample import bonferroni_min
 
 log = logging.getLogger(__name__)
@@ -77,11 +76,12 @@ log = logging.getLogger(__name__)
 #: A cell decided on the folds scored so far stops there and skips the remaining trainings.
 FOLD_LOOK_SHARE = 0.1
 
-#: How the initial-state control calls the starts apart (:func:`start_verdict`). 2: by its
-#: corrected p alone, as the trajectory test calls a cell asymmetric; 1 also asked that the
-#: interval leave the margin. In the control's cache key and in every cell key that runs the
-#: control (sweep/systems), so nothing decided by another rule is reused.
-CONFOUND_RULE = 2
+#: How the initial-state control calls the starts apart. 3: the GRU and the trees on the starts,
+#: every statistic, by the corrected p alone (:func:`initial_state_control`, :func:`start_verdict`),
+#: as the trajectory test calls a cell asymmetric; 2 had the GRU's accuracy alone; 1 also asked
+#: that its interval leave the margin. In the control's cache key and in every cell key that
+#: runs the control (sweep/systems), so nothing decided by another rule is reused.
+CONFOUND_RULE = 3
 
 
 @dataclass(frozen=True)
@@ -174,25 +174,6 @@ class CellResult:
         return self.verdict_among(cells) in (INCONCLUSIVE, UNDERPOWERED)
 
 
-def classifier_test(x: np.ndarray, lengths: np.ndarray, data: Labelled, disc: DiscriminatorConfig,
-                    verdict: VerdictSpec, seed: int, on_epoch: EpochCallback | None = None,
-                    folds: int = 1, fold_val: float = 1 / 6, fold_seed: int | None = None) -> tuple[TestResult, History]:
-    """The GRU's accuracy test alone (what the initial-state control runs), cross-fitted
-    when ``folds`` > 1 on the folds of ``fold_seed`` (default ``seed``); the history is then
-    the last fold's."""
-    if folds <= 1:
-        logits, hist = gru_scores(x, lengths, data, disc, seed, on_epoch)
-        return accuracy_test(logits, data.label[data.split == TEST], verdict), hist
-    fold, parts = fold_parts(data, folds, fold_val, seed if fold_seed is None else fold_seed)
-    scores, hists = np.zeros(len(data.label)), []
-    for k, part in parts:
-        logits, hist = gru_scores(x, lengths, part, disc, derive_seed(seed, "fold", str(k)), on_epoch)
-        scores[fold == k] = logits
-        hists.append(hist)
-    scored = fold > 0
-    return pooled_accuracy_test(scores[scored], data.label[scored], fold[scored], verdict), hists[-1]
-
-
 def score_cell(x: np.ndarray, lengths: np.ndarray, data: Labelled, spec: TestSpec,
                on_epoch: EpochCallback | None = None) -> CellResult:
     """The trajectory test on features already built: both discriminators, every statistic
@@ -278,7 +259,8 @@ def control_key(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Sche
     folds = {"folds": spec.folds, "fold_val": spec.fold_val, "crossfit": "chained"} if spec.folds > 1 else {}  # folds=1: keys as before
     return arrays_hash([x[:, :1], np.minimum(lengths, 1), data.label, data.split],
                        {"groups": feature_groups(schema), "discriminator": disc, "verdict": asdict(spec.verdict),
-                        "seed": spec.seed, "confound_rule": CONFOUND_RULE, **folds}, length=16)
+                        "seed": spec.seed, "confound_rule": CONFOUND_RULE,
+                        "trees": {k: v for k, v in asdict(spec.trees).items() if k != "num_threads"}, **folds}, length=16)
 
 
 def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Labelled, schema: Schema,
@@ -288,7 +270,7 @@ def cached_initial_state_control(x: np.ndarray, lengths: np.ndarray, data: Label
     of what the key covers, so a hit returns exactly what a new run would."""
     def run() -> tuple[TestResult, str]:
         return initial_state_control(x, lengths, data, schema, spec.discriminator, spec.verdict, spec.seed,
-                                     spec.folds, spec.fold_val)
+                                     spec.folds, spec.fold_val, spec.trees)
 
     if spec.control_cache is None:
         return run()
@@ -312,25 +294,58 @@ def initial_state_control(
     seed: int,
     folds: int = 1,
     fold_val: float = 1 / 6,
+    trees: TreesConfig | None = None,
 ) -> tuple[TestResult, str]:
     """The two-sample test on first steps: all fed fields, then each alone; Bonferroni over them.
 
-    Returns the most telling test, with its p-value multiplied by the number of tests, and
-    the verdict that implies: asymmetric (so the cell is confounded) only if the corrected
-    p is below alpha; symmetric only if every test's interval lies inside the margin.
+    Each is tested as the trajectory test is, restricted to the first step: the GRU and (if
+    enabled) the trees, each by accuracy, AUC and tail, Bonferroni within the test. The trees
+    matter: they see each trajectory's start among its summaries (``first``), so a start
+    difference the GRU on one step misses is one the trajectory test still finds, and the cell
+    would read asymmetric where it is confounded (the UAV search's translate_x, seed 5).
+
+    Returns the most telling test's GRU accuracy, with its p-value the smallest over every
+    test and statistic times their count, and the verdict that implies (:func:`start_verdict`).
     Cross-fitted (``folds`` > 1) on the same folds as the trajectory test.
     """
+    trees = TreesConfig() if trees is None else trees
     first, ones = x[:, :1], np.minimum(lengths, 1)
     groups = feature_groups(schema)
     tests = [("all", list(range(x.shape[-1])))] + (groups if len(groups) > 1 else [])
-    results = []
-    for name, idx in tests:
-        res, _ = classifier_test(first[:, :, idx], ones, data, disc, verdict, derive_seed(seed, "init-control", name),
-                                 folds=folds, fold_val=fold_val, fold_seed=seed)
-        results.append((name, res))
-    name, best = min(results, key=lambda r: r[1].p_value)
-    p = min(1.0, best.p_value * len(results))
-    return replace(best, p_value=p, verdict=start_verdict(p, [r for _, r in results], verdict)), name
+    found = {name: _start_outcomes(first[:, :, idx], ones, data, disc, trees, verdict,
+                                   derive_seed(seed, "init-control", name), folds, fold_val, seed)
+             for name, idx in tests}
+    p_of = {name: bonferroni_min([p for d in ds for p in d.p_values.values()]) for name, ds in found.items()}
+    name = min(p_of, key=p_of.get)
+    p = min(1.0, p_of[name] * len(tests))
+    results = [d.result for ds in found.values() for d in ds]
+    return replace(found[name][0].result, p_value=p, verdict=start_verdict(p, results, verdict)), name
+
+
+def _start_outcomes(first: np.ndarray, ones: np.ndarray, data: Labelled, disc: DiscriminatorConfig,
+                    trees: TreesConfig, verdict: VerdictSpec, seed: int, folds: int, fold_val: float,
+                    fold_seed: int) -> tuple[Discriminated, ...]:
+    """The GRU's and the trees' outcomes on the starts alone, cross-fitted (chained, on the folds
+    of ``fold_seed``) when ``folds`` > 1, as the trajectory test is."""
+    if folds <= 1:
+        labels = data.label[data.split == TEST]
+        logits, _ = gru_scores(first, ones, data, disc, seed)
+        found = [outcome("gru", logits, labels, verdict, seed)]
+        if trees.enabled:
+            found.append(outcome("trees", trees_scores(first, ones, data, trees, derive_seed(seed, "trees")), labels,
+                                 verdict, seed))
+        return tuple(found)
+    fold, parts = fold_parts(data, folds, fold_val, fold_seed)
+    gru, tree = np.zeros(len(data.label)), np.zeros(len(data.label))
+    for k, part in parts:
+        gru[fold == k], _ = gru_scores(first, ones, part, disc, derive_seed(seed, "fold", str(k)))
+        if trees.enabled:
+            tree[fold == k] = trees_scores(first, ones, part, trees, derive_seed(seed, "trees", str(k)))
+    scored = fold > 0
+    found = [outcome("gru", gru[scored], data.label[scored], verdict, seed, fold[scored])]
+    if trees.enabled:
+        found.append(outcome("trees", tree[scored], data.label[scored], verdict, seed, fold[scored]))
+    return tuple(found)
 
 
 def start_verdict(p: float, tests: list[TestResult], verdict: VerdictSpec) -> str:

@@ -60,8 +60,9 @@ log = logging.getLogger(__name__)
 #: content, not this (each change that needs it gives a key of its own, as :func:`rerun_key`
 #: does); a calibration does (benchmarks/search_calibration.py), so that seeds run under an
 #: older scheme are not counted with newer ones. 2: re-runs grow (data.max_traj). 3: a start
-#: difference confounds a cell on its p-value alone (stages/discriminate.CONFOUND_RULE).
-CELL_SCHEME = 3
+#: difference confounds a cell on its p-value alone (stages/discriminate.CONFOUND_RULE 2).
+#: 4: the start control runs both discriminators and every statistic (CONFOUND_RULE 3).
+CELL_SCHEME = 4
 
 
 #: A run's dataset inputs: context -> (file, content hash, profile).
@@ -117,9 +118,8 @@ def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
         done = CellSummary(variant_name(spec), result.verdict, result.test.accuracy, "ran", result.n_traj)
     summaries.append(done)
     # The re-runs start at the size that decided the cell, and may grow from there (data.max_traj).
-    ladder = (spec, *spec.looks)
-    at = next((i for i, look in enumerate(ladder) if look.source.n_traj == done.n_traj), 0)
-    sizes, loaded = ladder[at:], loaded if at == 0 else None
+    at = next((i for i, look in enumerate(spec.looks, 1) if look.source.n_traj == done.n_traj), 0)
+    sizes, loaded = (spec, *spec.looks)[at:], loaded if at == 0 else None
     for variant in reruns(sizes[0], done.verdict):
         rerun = _intervened_rerun(sizes, where) if variant == INTERVENED else _matched_rerun(sizes, where, loaded)
         if rerun is not None:
