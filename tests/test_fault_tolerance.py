@@ -34,8 +34,12 @@ def test_twenty_parallel_cells_on_sqlite_all_log_without_lock_errors(fresh_workd
     assert r.returncode == 0, out[-3000:]
     assert "database is locked" not in out
     cells = _cells(workdir, "parallel")
-    assert Counter(x.info.status for x in cells) == {"FINISHED": 20}
-    assert len({(x.data.tags["symsweep.transform"], x.data.tags["symsweep.seed"]) for x in cells}) == 20
+    assert {x.info.status for x in cells} == {"FINISHED"}
+    # Every cell once. A cell whose start control fires by chance (at most alpha each: the starts
+    # are alike under every element here; c2's did on seed 2) adds its @intervened re-run, logged too.
+    raw = [x for x in cells if "@" not in x.data.tags["symsweep.transform"]]
+    assert Counter(x.info.status for x in raw) == {"FINISHED": 20}
+    assert len({(x.data.tags["symsweep.transform"], x.data.tags["symsweep.seed"]) for x in raw}) == 20
     assert all("test_accuracy" in x.data.metrics for x in cells)
 
 

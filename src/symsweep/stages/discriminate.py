@@ -6,10 +6,11 @@ Two tests run on the same splits:
   the paper's number) and gradient-boosted trees on per-trajectory summaries, each scored by
   accuracy, AUC and a tail count on the held-out split (:mod:`symsweep.verdicts.two_sample`); the cell
   is decided on all six together (:func:`symsweep.verdicts.rule.cell_verdict`);
-* the **initial-state control**: the GRU on the first step alone. The method is only a
-  test of the dynamics when the transform leaves the initial distribution unchanged; if the
-  control can tell the starts apart (at the level the trajectory test uses, however small the
-  difference: :func:`start_verdict`), the verdict is ``confounded``. It runs on all fed fields
+* the **initial-state control**: the same two discriminators and statistics on the first
+  step alone. The method is only a test of the dynamics when the transform leaves the initial
+  distribution unchanged; if the control can tell the starts apart (at the level the
+  trajectory test uses, however small the difference: :func:`start_verdict`), the verdict is
+  ``confounded``. It runs on all fed fields
   together and on each field alone, Bonferroni-corrected: a shift confined to one field (the
   start position under a translation) is easily lost among many unrelated features.
 
