@@ -116,7 +116,7 @@ def main() -> None:
                 cx, clen = padded_features(cdata.trajs, schema)
                 ctest = with_folds(cspec.test, len(cdata.label))
                 init, field = initial_state_control(cx, clen, cdata, schema, ctest.discriminator, ctest.verdict,
-                                                    seed, ctest.folds, ctest.fold_val)
+                                                    seed, ctest.folds, ctest.fold_val, ctest.trees)
                 confounded += init.verdict == ASYMMETRIC
                 line += f"; {args.control} starts {100 * init.accuracy:.1f}% on {field}, p={init.p_value:.3g} ({init.verdict})"
             print(line, flush=True)
