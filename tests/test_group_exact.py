@@ -91,6 +91,15 @@ def test_the_largest_subgroup_and_the_tie_rule(cells, exact, why):
     assert generate(s.generators) == exact
 
 
+def test_o2_is_one_group_whichever_mirror_generates_it():
+    """The UAV search's seed 10 certified rotate_z and single mirrors through z at 80.5°, 90.5°,
+    ...; that is O(2), the group rotate_z+reflect_x generates, and must compare equal to it."""
+    frame = Frame(dim=3, axes=("x", "y", "z"))
+    by = [generate([element("rotate_z", frame), element(m, frame)]) for m in ("mirror80.5_z", "reflect_x")]
+    assert by[0] == by[1] == Group(INF, Fraction(0)) and by[0].name == "O(2)"
+    assert generate([element("rotate_z", frame)]) == Group(INF, None)
+
+
 def test_frames_in_3d_and_1d():
     """In 3d, elements are placed about the rotation axis (mirror planes through it); one that
     moves or flips the axis is outside the group and neither breaks nor builds it."""

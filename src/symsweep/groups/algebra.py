@@ -174,7 +174,8 @@ def generate(elements: list[Element]) -> Group:
     for t in turns:
         n = math.lcm(n, (t % 1).denominator)
     if infinite or n > MAX_ORDER:
-        return Group(INF, mirrors[0] if mirrors else None)
+        # With every rotation, one mirror line gives them all: O(2) has one form, whichever line came first.
+        return Group(INF, Fraction(0) if mirrors else None)
     mirror = None
     if mirrors:
         step = Fraction(1, 2 * n)
