@@ -293,15 +293,31 @@ def test_a_start_difference_confounds_on_its_p_value_alone_however_small():
     assert start_verdict(unsure.p_value, [unsure], rule) == "inconclusive"
 
 
+def _re_simulated_starts(n: int):
+    """billiard's translate_x, re-simulated from the translated starts: both classes start alike."""
+    sys_, trajs, schema = _billiard_data(n)
+    spec = InterventionSpec(mode=INTERVENTIONAL, system=sys_, stride=1, batch=4096)
+    data, _ = intervene(trajs, schema, parse_transform("translate_x", schema), 0, FRACTIONS, spec)
+    return data, schema, *padded_features(data.trajs, schema)
+
+
+def test_the_initial_state_control_is_symmetric_by_construction_in_the_interventional_mode():
+    """Observationally, translate_x moves billiard's starts (the control fires: confounded).
+    Re-simulated, both classes start from g s0 (exactly: the test above), so the control,
+    at the sweep's default size, shows the starts alike within the margin."""
+    data, schema, x, lengths = _re_simulated_starts(5000)
+    disc = DiscriminatorConfig(min_steps=150, max_steps=300, eval_every=50, patience=100)
+    result, _ = initial_state_control(x, lengths, data, schema, disc, VerdictSpec(), 0)
+    assert result.verdict == "symmetric", result
+    assert result.n == int((data.split == TEST).sum())
+
+
 def test_the_start_control_finds_a_rare_blatant_start_difference_that_accuracy_cannot():
     """The trajectory test judges a cell by every statistic of both discriminators, the tail
     count among them, and the trees see each start among their summaries; so must the control,
     or a start difference only they find reads as a broken symmetry. Here 3% of class 1 start
     far outside every other start: accuracy cannot tell (a few points at most), the tails can."""
-    sys_, trajs, schema = _billiard_data(3000)
-    spec = InterventionSpec(mode=INTERVENTIONAL, system=sys_, stride=1, batch=4096)
-    data, _ = intervene(trajs, schema, parse_transform("translate_x", schema), 0, FRACTIONS, spec)
-    x, lengths = padded_features(data.trajs, schema)
+    data, schema, x, lengths = _re_simulated_starts(3000)
     disc = DiscriminatorConfig(min_steps=50, max_steps=100, eval_every=50, patience=100)
     alike, _ = initial_state_control(x, lengths, data, schema, disc, VerdictSpec(), 0)
     rare = np.flatnonzero(data.label == 1)[::33]  # 3% of class 1
@@ -321,20 +337,6 @@ def test_the_cells_that_run_the_start_control_are_keyed_by_its_rule(tmp_path, mo
     with_control, without = key(), key("control.initial_state=false")
     monkeypatch.setattr(systems, "CONFOUND_RULE", systems.CONFOUND_RULE + 1)
     assert key() != with_control and key("control.initial_state=false") == without
-
-
-def test_the_initial_state_control_is_symmetric_by_construction_in_the_interventional_mode():
-    """Observationally, translate_x moves billiard's starts (the control fires: confounded).
-    Re-simulated, both classes start from g s0 (exactly: the test above), so the control,
-    at the sweep's default size, shows the starts alike within the margin."""
-    sys_, trajs, schema = _billiard_data(5000)
-    spec = InterventionSpec(mode=INTERVENTIONAL, system=sys_, stride=1, batch=4096)
-    data, _ = intervene(trajs, schema, parse_transform("translate_x", schema), 0, FRACTIONS, spec)
-    x, lengths = padded_features(data.trajs, schema)
-    disc = DiscriminatorConfig(min_steps=150, max_steps=300, eval_every=50, patience=100)
-    result, _ = initial_state_control(x, lengths, data, schema, disc, VerdictSpec(), 0)
-    assert result.verdict == "symmetric", result
-    assert result.n == int((data.split == TEST).sum())
 
 
 def test_run_batch_replays_only_the_steps_each_copy_has():

@@ -113,8 +113,9 @@ def run_cell(spec: CellSpec, where: Where) -> list[CellSummary]:
     done = _finished(where, spec.key, variant_name(spec))
     loaded: tuple[Labelled, Inputs] | None = None
     if done is None:
-        loaded = _labelled(spec)
-        result = _record(where, spec.key, "", (spec, *spec.looks), _raw, Prepared(spec, *loaded, spec.test))
+        first = _raw(spec)
+        loaded = first.data, first.inputs
+        result = _record(where, spec.key, "", (spec, *spec.looks), _raw, first)
         done = CellSummary(variant_name(spec), result.verdict, result.test.accuracy, "ran", result.n_traj)
     summaries.append(done)
     # The re-runs start at the size that decided the cell, and may grow from there (data.max_traj).
