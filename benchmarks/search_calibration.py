@@ -180,7 +180,8 @@ def run_seed(experiment: str, seed: int, overrides: list[str]) -> dict:
     certified = [r.transform.partition("@")[0] for r in best if r.verdict == SYMMETRIC]
     out = [t for t in certified if not inside(t, frame, group, translations)]
     summary = summarise_group(str(cfg.env.name), str(cfg.policy.name), "observational", frame,
-                              [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best])
+                              [(r.transform, r.verdict, max(r.accuracy, r.trees_accuracy)) for r in best],
+                              about=outcome.about)
     broken = [f"{r.transform} ({r.verdict})" for r in best if r.verdict != SYMMETRIC]
     # cells decided on more trajectories than data.n_traj (data.max_traj): what power cost
     grown = [f"{r.transform} ({r.n_traj} trajectories)" for r in best if r.n_traj > int(cfg.data.n_traj)]

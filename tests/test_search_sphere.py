@@ -220,4 +220,22 @@ def test_the_uav_search_finds_gravity_and_turns_its_circles_about_it(tmp_path):
     assert "rotate_z" in axis.proposals and mirror.family.suffix == "_z"
     again = run_search(cfg)  # from the cache
     assert again.transforms == first.transforms and again.results[0].minima == axis.minima
+    assert first.about is again.about is None  # gravity is the frame's own axis: groups.md turns about z
     assert (tmp_path / "outputs" / "search_uav" / "search.png").is_file()
+
+
+def test_the_group_turns_about_the_axis_the_circles_turned_about():
+    """Circles turned about a direction the axis family found off z name the group's axis;
+    circles about the frame's rotation axis (or no circles) leave it the frame's."""
+    from symsweep.search.optimise import FamilyResult
+    from symsweep.search.run import found_axis
+
+    def result(about):
+        fam = families(SPACE, ["mirror"], about)[0]
+        return FamilyResult(fam, np.zeros(1), np.zeros(1), 0.0, [], 0.01)
+
+    sphere = SphereResult(SphereFamily("axis", FRAME), np.zeros((1, 3)), np.zeros(1), 0.0, [], 0.01)  # no circle
+    assert found_axis([sphere, result("tilt30az60")], FRAME) == "tilt30az60"
+    assert found_axis([result("x")], FRAME) == "x"
+    assert found_axis([result(None)], FRAME) is None and found_axis([result("z")], FRAME) is None
+    assert found_axis([], FRAME) is None

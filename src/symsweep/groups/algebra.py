@@ -32,6 +32,7 @@ from fractions import Fraction
 import numpy as np
 
 from symsweep.schema.fields import PLANE_AXES, Frame, Schema
+from symsweep.schema.geometry import direction_angles, tilt_matrix
 from symsweep.schema.transforms import parse_transform
 from symsweep.util.errors import TransformError
 
@@ -127,8 +128,25 @@ def _turn(radians: float, period: Fraction) -> Fraction:
     return exact % period
 
 
-def element(name: str, frame: Frame, verdict: str = "", accuracy: float = math.nan) -> Element:
-    """Place the transform ``name`` (a cell's transform, any ``@variant`` stripped) as an element."""
+def plane_axis(frame: Frame, about: str | None) -> str | None:
+    """The axis a group turns about, as :func:`element` takes it: None for the frame's rotation
+    axis (or a 1d or 2d frame), else a frame axis name or a direction ``tilt<polar>az<azimuth>``.
+
+    A search that finds its axis off every frame axis (a drone logged in a tilted frame) turns
+    its circles about that direction, and the group its cells certify is a group about it, not
+    about the frame's axis; a wrong name raises a TransformError that says how to write one."""
+    if about is None or frame.dim != 3 or about == frame.rotation_axis:
+        return None
+    if about not in frame.axes:
+        direction_angles(about)  # raises, naming the form
+    return about
+
+
+def element(name: str, frame: Frame, verdict: str = "", accuracy: float = math.nan,
+            about: str | None = None) -> Element:
+    """Place the transform ``name`` (a cell's transform, any ``@variant`` stripped) as an element
+    of the group about ``about`` (:func:`plane_axis`; default the frame's rotation axis)."""
+    about = plane_axis(frame, about)
     spec = name.partition("@")[0]
     # Translations only need the axis; a placeholder bound and anchor let the parser accept them.
     probe = Frame(dim=frame.dim, axes=frame.axes, bounds={a: (-1.0, 1.0) for a in frame.axes}, anchor="p",
@@ -148,6 +166,14 @@ def element(name: str, frame: Frame, verdict: str = "", accuracy: float = math.n
     block = R
     if frame.dim == 3:
         k = frame.axes.index(frame.rotation_axis)
+        if about in frame.axes:
+            k = frame.axes.index(about)
+        elif about is not None:
+            # The grammar turns about a direction by conjugating the frame-axis matrix with its
+            # tilt (Q G Q^T): undo that, and the element reads about the rotation axis, with the
+            # same zero angle as the grammar's mirror0_<direction>.
+            Q = tilt_matrix(about, frame)
+            R = np.einsum("ji,njk,kl->nil", Q, R, Q)
         if not np.allclose(R[:, k, k], 1.0, atol=1e-9) or not np.allclose(np.delete(R[:, :, k], k, axis=1), 0.0, atol=1e-9):
             return Element(name, OTHER, verdict, accuracy)  # moves or flips the rotation axis
         plane = list(PLANE_AXES[k])
@@ -218,11 +244,12 @@ def compose(a: tuple[str, Fraction], b: tuple[str, Fraction]) -> tuple[str, Frac
     return ROTATION, (2 * (ta - tb)) % 1
 
 
-def element_name(kind: str, turn: Fraction, frame: Frame) -> str:
-    """The transform spec of a group element, as a closure cell runs it."""
+def element_name(kind: str, turn: Fraction, frame: Frame, about: str | None = None) -> str:
+    """The transform spec of a group element about ``about`` (:func:`plane_axis`), as a closure
+    cell runs it."""
     if frame.dim == 1:
         return "reflect_" + frame.axes[0] if kind == MIRROR else "identity"
     degrees = float(turn * 360)
     text = f"{degrees:.4f}".rstrip("0").rstrip(".")
-    axis = frame.normal if frame.dim == 2 else frame.rotation_axis
+    axis = frame.normal if frame.dim == 2 else plane_axis(frame, about) or frame.rotation_axis
     return f"{'rot' if kind == ROTATION else 'mirror'}{text}_{axis}"

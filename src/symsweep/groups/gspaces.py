@@ -21,19 +21,21 @@ def _radians(turn: Fraction) -> str:
     return ("np.pi" if num == 1 else f"{num}*np.pi") + (f"/{den}" if den != 1 else "")
 
 
-def escnn_gspace(group: Group, frame: Frame) -> str:
+def escnn_gspace(group: Group, frame: Frame, about: str | None = None) -> str:
     """The escnn ``gspaces`` constructor whose group is ``group`` acting on the frame.
 
     escnn's mirror argument ``axis`` is the mirror line's angle in radians (default pi/2: the
     mirror that negates x, our ``reflect_x``); within a D_N every line k*pi/N from it is
     equivalent, so the default is used whenever the group has that line. In 3d escnn turns
     about z; a frame that turns about another axis needs escnn's ``adjoint`` argument, which
-    this names rather than guesses. A 1d frame has no escnn gspace."""
+    this names rather than guesses, as for a group about a found direction (``about``). A 1d
+    frame has no escnn gspace."""
     if frame.dim == 1:
         return ""
     three = frame.dim == 3
-    if three and frame.rotation_axis != "z":
-        return f"(escnn turns about z; this frame turns about {frame.rotation_axis}: pass an adjoint)"
+    axis = (about or frame.rotation_axis) if three else "z"
+    if three and axis != "z":
+        return f"(escnn turns about z; this group turns about {axis}: pass an adjoint)"
     n = -1 if group.n == INF else int(group.n)
     if group.mirror is None:
         if n == 1:

@@ -19,6 +19,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from symsweep.data.cache import cached_json
 from symsweep.data.store import read_trajectories
+from symsweep.groups.algebra import plane_axis
+from symsweep.schema.fields import Frame
 from symsweep.search.certify import certify
 from symsweep.search.families import SPHERE, families, whole_spec
 from symsweep.search.objective import Halves, SummaryMMD
@@ -39,6 +41,7 @@ from symsweep.search.trees_objective import TreesAUC
 from symsweep.stages.rollout import ensure_trajectories
 from symsweep.sweep.systems import make_schema, resolve_source
 from symsweep.tracking.results import Row
+from symsweep.tracking.runs import GROUP_AXIS
 from symsweep.util.containers import plain
 from symsweep.util.errors import ConfigError
 from symsweep.util.progress import progress_bar
@@ -58,6 +61,7 @@ class SearchOutcome:
     objective: str = "mmd"  # search.objective: what the profile's values are
     parent_id: str | None = None
     rows: list[Row] | None = None
+    about: str | None = None  # the axis the circles turned about, where it is not the frame's (plane_axis)
 
 
 def search_seed(seed: int) -> int:
@@ -173,7 +177,14 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     transforms = list(dict.fromkeys(transforms + tilted(results, [float(d) for d in s.tilts])))
     files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name,
                          unit=OBJECTIVES[name].unit)
-    return SearchOutcome(results, (stat, threshold), transforms, files, objective=name)
+    return SearchOutcome(results, (stat, threshold), transforms, files, objective=name,
+                         about=found_axis(results, schema.frame))
+
+
+def found_axis(results: list[Result], frame: Frame) -> str | None:
+    """The axis the circles turned about, where it is off the frame's rotation axis (the axis
+    family found it there): the group the cells certify turns about it, and groups.md says so."""
+    return plane_axis(frame, next((_about_of(r) for r in results if isinstance(r, FamilyResult)), None))
 
 
 def _about_of(r: Result) -> str | None:
@@ -261,6 +272,8 @@ def search(cfg: DictConfig) -> SearchOutcome:
     outcome = run_search(cfg)
     if bool(cfg.search.certify):
         params = {f"search.{k}": v for k, v in plain(cfg.search).items()}
+        if outcome.about is not None:  # groups.md names the group about the axis found (stages/group_summary)
+            params[GROUP_AXIS] = outcome.about
         outcome.parent_id, outcome.rows = certify(cfg, outcome.transforms, params, outcome.files)
         pairs = tilted_pairs(outcome.results, [float(d) for d in cfg.search.tilts])
         if pairs:

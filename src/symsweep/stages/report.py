@@ -25,7 +25,7 @@ from rich.table import Table
 
 from symsweep.data.store import atomic_path
 from symsweep.schema.transforms import sort_key
-from symsweep.stages.group_summary import frames_of, refute, write_groups
+from symsweep.stages.group_summary import frames_of, group_axis, refute, write_groups
 from symsweep.stages.scans import write_scans
 from symsweep.stages.spec import MODES, OBSERVATIONAL, VerdictSpec
 from symsweep.tracking import tables
@@ -99,14 +99,16 @@ def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha
     return collate_runs(tracker.children(parent_id), margin, alpha)
 
 
-def collate_runs(children: list, margin: float | None = None, alpha: float | None = None) -> list[Row]:
+def collate_runs(children: list, margin: float | None = None, alpha: float | None = None,
+                 about: str | None = None) -> list[Row]:
     """:func:`collate` on a sweep's child runs, already fetched.
 
     Each row is decided again here, after Holm's correction across every row of the sweep
     (the family the report names): a sweep of twenty cells tests twenty hypotheses, and its
     "asymmetric" and "symmetric" verdicts must hold for the table as a whole. Then a symmetric
     row that another row refutes becomes underpowered (:func:`~symsweep.stages.group_summary.refute`), and each
-    transform's answering row is marked (``best_answer``, :mod:`symsweep.tracking.answers`)."""
+    transform's answering row is marked (``best_answer``, :mod:`symsweep.tracking.answers`).
+    ``about``: the axis the groups turn about (:func:`~symsweep.stages.group_summary.group_axis`)."""
     groups: dict[tuple[str, str, str, str], list] = defaultdict(list)
     for r in _latest_per_cell(children):
         t = r.data.tags
@@ -131,7 +133,7 @@ def collate_runs(children: list, margin: float | None = None, alpha: float | Non
         rules.append(rule)
     _correct_for_sweep(rows, rules)
     live = [rule for rule in rules if rule is not None]
-    refute(rows, frames_of(children), live[0].margin if live else 0.05)
+    refute(rows, frames_of(children), live[0].margin if live else 0.05, about)
     mark_best(rows)
     rows.sort(key=lambda r: (r.env, sort_key(r.transform), r.policy, MODES.index(r.test) if r.test in MODES else 9))
     return rows
@@ -299,7 +301,8 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
     if parent_id is None:
         raise SymsweepError(f"no sweep found for experiment {experiment!r} at {tracker.uri}; run `python -m symsweep +experiment={experiment} -m` first")
     parent, children = tracker.client.get_run(parent_id), tracker.children(parent_id)
-    rows = collate_runs(children)
+    about = group_axis(parent)
+    rows = collate_runs(children, about=about)
     out = Path(outputs) / experiment
     tables.write_files(out, {"table.md": to_markdown(rows), "table.tex": to_latex(rows), "table.csv": to_csv(rows)})
     panels = {}
@@ -312,7 +315,7 @@ def write_report(tracker: Tracker, experiment: str, outputs: Path, parent_id: st
             heatmap(panels, tmp)
     margin = float(children[0].data.params.get("verdict.margin", 0.05)) if children else 0.05
     scan_files, scan_lines = write_scans(rows, out, margin)
-    group_files, group_lines = write_groups(rows, frames_of(children), out, margin)
+    group_files, group_lines = write_groups(rows, frames_of(children), out, margin, about)
     summarise(tracker, parent, children, rows,
               [out / n for n in ("table.md", "table.csv", "table.png")] + scan_files + group_files)
     console = console or Console()

@@ -60,6 +60,7 @@ TEST_VERDICT, INIT_VERDICT, INIT_FIELD = "symsweep.test_verdict", "symsweep.init
 PLANTED_FEATURE = "symsweep.planted_feature"  # the feature the planted-violation control used
 STOP_REASON, DEVICE = "symsweep.stop_reason", "symsweep.device"  # why and where the GRU's training ended
 FRAME = "symsweep.frame"  # the frame the cell's transforms act in (symsweep.groups places them by it)
+GROUP_AXIS = "group_axis"  # a search's parent param: the axis it found, which its groups turn about (groups.md)
 #: The content hashes of a cell's rollout and labelled files (also the digests of its inputs).
 DATA_HASH, LABELLED_HASH = "symsweep.data_hash", "symsweep.labelled_hash"
 #: The command that ran a sweep (on its parent run).
