@@ -147,3 +147,17 @@ def test_a_minari_dataset_is_split_the_same_way(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="test=replay cannot run there"):
         split_recorded(_search_config("env=minari_mountain_car", "policy=recorded", "env.dataset_id=tests/mcc-v0",
                                       f"paths.data={tmp_path / 'data'}", "test=replay"))
+
+
+def test_a_recorded_search_is_keyed_without_the_rollout_size_it_does_not_use():
+    """On a recorded dataset the search reads its split part, whatever search.n_traj says, so a
+    changed n_traj must not redo it; on a simulator n_traj is the search's own rollout size."""
+    from omegaconf import OmegaConf
+
+    from symsweep.search.run import search_settings
+
+    small, large = (OmegaConf.create({"n_traj": n, "parquet_fraction": 0.4, "certify": True, "tilts": []})
+                    for n in (400, 4000))
+    assert search_settings(small, recorded=True) == search_settings(large, recorded=True)
+    assert "certify" not in search_settings(small, recorded=True)
+    assert search_settings(small, recorded=False) != search_settings(large, recorded=False)

@@ -136,6 +136,14 @@ _AFTER = ("certify", "tilts")
 Result = FamilyResult | SphereResult
 
 
+def search_settings(s: DictConfig, recorded: bool) -> dict:
+    """The ``search`` settings that decide what the search finds, for its cache key: not those
+    that decide only which cells run after it (``_AFTER``), nor, on a recorded dataset, the
+    rollout size ``n_traj``, which does not apply there (its search part is a fraction of what was
+    recorded), so changing it does not redo a search that would come out the same."""
+    return {k: v for k, v in plain(s).items() if k not in _AFTER and not (recorded and k == "n_traj")}
+
+
 def run_search(cfg: DictConfig) -> SearchOutcome:
     """Search every family in ``search.families`` (or read the same search back from its cache
     under ``paths.data/search``: it is a deterministic function of its data and settings, so a
@@ -148,7 +156,7 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
     refine_bound(s)
     source = resolve_source(OmegaConf.merge(cfg, {"seed": search_seed(int(cfg.seed)), "data": {"n_traj": int(s.n_traj)}}))
     key = content_hash({"source": source.key, "schema": schema.to_dict(), "seed": int(cfg.seed), "scheme": SEARCH_SCHEME,
-                        "search": {k: v for k, v in plain(s).items() if k not in _AFTER}})
+                        "search": search_settings(s, is_recorded(cfg))})
     path = Path(cfg.paths.data) / "search" / str(cfg.env.name) / str(cfg.policy.name) / f"{key}.json"
 
     def make() -> dict:
