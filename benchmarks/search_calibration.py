@@ -18,7 +18,9 @@ The true groups, by the physics (and each simulator's exact-symmetry tests):
 * ``search_billiard_gravity``: D1, the mirror at 90 degrees (``reflect_x``) that keeps gravity;
 * ``search_pusher``: D4 of the pen, mirror lines at 0 + k*45;
 * ``search_uav``: O(2) about gravity (z) and the translations; any element that tilts z is
-  outside.
+  outside;
+* ``search_pendulum``: gymnasium's Pendulum-v1 by its ID: D1, the vertical line at 0 degrees
+  (``reflect_y``: theta -> -theta), the one mirror gravity keeps.
 
 Usage::
 
@@ -76,6 +78,7 @@ TRUE_GROUPS = {
     "search_billiard_gravity": (Group(1, Fraction(1, 4)), False),
     "search_pusher": (Group(4, Fraction(0)), False),
     "search_uav": (Group(INF, Fraction(0)), True),
+    "search_pendulum": (Group(1, Fraction(0)), False),
 }
 
 

@@ -217,6 +217,27 @@ def test_search_cli_finds_the_turned_billiards_lines(workdir):
     assert r.returncode == 2 and "billiard_turned/random (observational)" in r.stderr and "trivial" in r.stderr, r.stderr
 
 
+@pytest.mark.slow
+def test_the_search_runs_on_a_gymnasium_id(tmp_path):
+    """The search on an env given by its gymnasium ID alone (Pendulum-v1, through env=gymnasium's
+    GymnasiumSim), without the certificate: gravity leaves the pendulum one mirror, the vertical
+    line (mirror0, reflect_y), and no rotation, and that is what it proposes: one line within a
+    degree of 0 (at this size the minimum may round to 179.5, and then mirror0, the named line
+    beside it, is proposed too, for the certificate to tell apart)."""
+    from symsweep.search.run import run_search
+
+    cfg = _search_config("+experiment=search_pendulum", "search.n_traj=600", "search.n_perm=50",
+                         "search.certify=false", "data.rollout_workers=1", f"paths.data={tmp_path}/data",
+                         f"paths.outputs={tmp_path}/outputs")
+    assert cfg.env.id == "Pendulum-v1" and cfg.env.sim._target_.endswith("GymnasiumSim")
+    outcome = run_search(cfg)
+    found = {r.family.name: r for r in outcome.results}
+    mirror, rot = found["mirror"], found["rot"]
+    assert [mirror.family.distance(m.deg, 0.0) < 1.0 for m in mirror.kept] == [True], mirror.kept
+    assert "mirror0" in mirror.proposals and len(mirror.proposals) <= 2 and not rot.proposals
+    assert outcome.transforms[0] == "identity" and outcome.transforms[-1] == "rotate"
+
+
 # ---------------------------------------------------------------------- the edge
 
 

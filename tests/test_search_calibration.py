@@ -44,6 +44,10 @@ CASES = {
         ["identity", "mirror0_z", "mirror45_z", "mirror90_z", "mirror135_z", "rot90_z", "c4"],
         ["mirror44.5_z", "mirror22.5_z", "rot45_z", "c8", "rotate"],
     ),
+    "search_pendulum": (
+        ["identity", "mirror0", "reflect_y"],
+        ["mirror0.5", "mirror179.5", "mirror90", "reflect_x", "rot180", "c2", "rotate"],
+    ),
     "search_uav": (
         ["identity", "rotate_z", "c4_z", "reflect_x", "rotate_z+reflect_x", "translate_x", "translate_z",
          "translate_x+translate_y+translate_z"],
