@@ -28,6 +28,7 @@ import yaml
 
 from symsweep.canonical.groupfile import APPROXIMATE, EXACT, GroupFile, build, dump
 from symsweep.groups.summary import GroupSummary
+from symsweep.schema.geometry import DIRECTION
 from symsweep.stages.group_summary import frames_of, group_axis, group_summaries
 from symsweep.stages.report import collate_runs
 from symsweep.stages.spec import OBSERVATIONAL
@@ -95,8 +96,8 @@ def export(tracker: Tracker, experiment: str, env: str, policy: str, mode: str =
     children = tracker.children(parent_id)
     about = group_axis(tracker.client.get_run(parent_id))
     if about is not None:  # group.yaml's generators are placed about the frame's axis (canonical/groupfile.py)
-        fix = (f"set the schema's frame.rotation_axis to {about} and search again" if "tilt" not in about else
-               "record the data in a frame whose rotation axis is that direction and search again")
+        fix = ("record the data in a frame whose rotation axis is that direction and search again"
+               if DIRECTION.match(about) else f"set the schema's frame.rotation_axis to {about} and search again")
         raise ConfigError(f"sweep {parent_id} of {experiment!r}: its groups turn about {about}, the axis its search "
                           "found off the frame's rotation axis, but group.yaml and the canonical forms turn about "
                           f"the frame's rotation axis; {fix}")

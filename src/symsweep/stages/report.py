@@ -95,8 +95,9 @@ def failed_cells(tracker: Tracker, parent_id: str) -> list[str]:
 
 
 def collate(tracker: Tracker, parent_id: str, margin: float | None = None, alpha: float | None = None) -> list[Row]:
-    """The rows of the sweep ``parent_id``, one per (env, policy, transform)."""
-    return collate_runs(tracker.children(parent_id), margin, alpha)
+    """The rows of the sweep ``parent_id``, one per (env, policy, transform), refuted about the
+    axis its groups turn about (:func:`~symsweep.stages.group_summary.group_axis`), as the report's."""
+    return collate_runs(tracker.children(parent_id), margin, alpha, group_axis(tracker.client.get_run(parent_id)))
 
 
 def collate_runs(children: list, margin: float | None = None, alpha: float | None = None,
