@@ -18,6 +18,7 @@ from symsweep.search.objective import SummaryMMD, directions, support
 from symsweep.search.optimise import (
     FamilyResult,
     descend,
+    prefer_named,
     profile_minima,
     read_lattice,
     search_family,
@@ -120,14 +121,49 @@ def test_descend_and_profile_minima():
 
 def test_read_lattice_fits_dihedral_lines_and_cyclic_turns():
     mirrors, rots = Family("mirror", 180.0, "", ()), Family("rot", 360.0, "", ())
-    text, specs = read_lattice(mirrors, [30.3, 74.6, 120.2, 165.4], 0.5, 2.0)
+    text, specs = read_lattice(mirrors, [30.3, 74.6, 120.2, 165.4], 0.5, 2.0, ACCEPT_ALL)
     assert text == "4 lines at 30 + k*45" and specs == ["mirror30", "mirror75", "mirror120", "mirror165"]
-    text, specs = read_lattice(rots, [359.9, 89.2, 180.7, 270.3], 0.5, 2.0)
+    text, specs = read_lattice(rots, [359.9, 89.2, 180.7, 270.3], 0.5, 2.0, ACCEPT_ALL)
     assert text.startswith("C4") and specs == ["rot90", "rot180", "rot270"]
     # Two lines 40 degrees apart are no dihedral pattern: each is proposed alone.
-    text, specs = read_lattice(mirrors, [10.2, 50.1], 0.5, 2.0)
+    text, specs = read_lattice(mirrors, [10.2, 50.1], 0.5, 2.0, ACCEPT_ALL)
     assert text == "no lattice" and specs == ["mirror10", "mirror50"]
-    assert read_lattice(rots, [0.3], 0.5, 2.0) == ("", [])
+    assert read_lattice(rots, [0.3], 0.5, 2.0, ACCEPT_ALL) == ("", [])
+
+
+def ACCEPT_ALL(spec: str) -> bool:
+    return True
+
+
+def test_a_lattice_beside_the_named_lines_is_proposed_as_the_named_lines():
+    """The pusher's seed 4: minima a few tenths off the pen's lines whose fitted offset rounds to
+    0.5. Proposing the fitted lattice beside the named one certified both, and D360 with them."""
+    mirrors = families(PLANE, ["mirror"])[0]
+    text, specs = read_lattice(mirrors, [0.31, 45.4, 90.28, 135.3], 0.5, 1.0, ACCEPT_ALL)
+    assert specs == ["mirror0", "mirror45", "mirror90", "mirror135"] and text.startswith("4 lines at 0 + k*45 (named")
+    # One named line the objective's own test rejects, and the fitted lattice stands, alone.
+    tested = []
+    def rejects_45(spec: str) -> bool:
+        tested.append(spec)
+        return spec != "mirror45"
+    text, specs = read_lattice(mirrors, [0.31, 45.4, 90.28, 135.3], 0.5, 1.0, rejects_45)
+    assert specs == ["mirror0.5", "mirror45.5", "mirror90.5", "mirror135.5"] and text == "4 lines at 0.5 + k*45"
+    assert "mirror45" in tested
+    # Lines no named line is near (the billiard turned by 30 degrees) are not tested at all.
+    tested.clear()
+    text, specs = read_lattice(mirrors, [30.3, 74.6, 120.2, 165.4], 0.5, 1.0, rejects_45)
+    assert specs == ["mirror30", "mirror75", "mirror120", "mirror165"] and tested == []
+
+
+def test_a_lone_minimum_beside_a_named_point_is_proposed_as_it_unless_rejected():
+    mirrors, rots = families(PLANE, ["mirror", "rot"])
+    assert read_lattice(mirrors, [89.72], 0.5, 1.0, ACCEPT_ALL) == ("1 line at 90 + k*180 (named; fitted 89.72)",
+                                                                   ["mirror90"])
+    assert read_lattice(mirrors, [89.72], 0.5, 1.0, lambda spec: False)[1] == ["mirror89.5"]
+    assert read_lattice(mirrors, [179.6], 0.5, 1.0, ACCEPT_ALL)[1] == ["mirror0"]
+    # a turn that fits no cyclic lattice: each alone, the named one where it is near and accepted
+    assert read_lattice(rots, [88.9, 200.2], 0.5, 2.0, ACCEPT_ALL) == ("no lattice", ["rot90", "rot200"])
+    assert prefer_named(mirrors, [30.0, 75.0], 1.0, ACCEPT_ALL) is None
 
 
 def test_search_family_finds_the_stretched_axes(objective):
@@ -333,15 +369,6 @@ def test_tilted_cells_turn_each_proposal():
     assert tilted(found, [1.0, 5.0]) == ["mirror0.5_z", "mirror4.5_z", "rot91_z", "rot95_z"]
     both = [FamilyResult(mirrors, np.zeros(1), np.zeros(1), 0.0, [], 0.01, proposals=["mirror89.5_z", "mirror90_z"])]
     assert tilted(both, [0.5, 1.0]) == ["mirror90_z", "mirror90.5_z", "mirror91_z"]  # each once
-
-
-def test_a_named_transform_near_a_minimum_is_proposed_too():
-    from symsweep.search.optimise import named_neighbours
-
-    mirrors = families(PLANE, ["mirror"])[0]
-    assert named_neighbours(mirrors, [89.72], 1.0) == ["mirror90"]
-    assert named_neighbours(mirrors, [30.0, 75.0, 120.0, 165.0], 1.0) == []
-    assert named_neighbours(mirrors, [179.6], 1.0) == ["mirror0"]
 
 
 @pytest.mark.slow

@@ -166,14 +166,14 @@ def test_lines_that_span_space_are_every_translation():
     result = SphereResult(fam, np.zeros((0, 3)), np.zeros(0), 1.0,
                           [SphereMinimum(tuple(fam.vector(p, a)), 0.0, 0.5, ("profile",))
                            for p, a in ((83.4, 358.4), (84.6, 270.3), (7.0, 109.7))], 0.01)
-    read_sphere(result, lambda u: 0.0, 0.5, 2.0, 0.9)
+    read_sphere(result, lambda u: 0.0, 0.5, 2.0, 0.9, lambda spec: True)
     assert result.whole and result.lattice.startswith("every translation")
     assert result.proposals == ["translate_x", "translate_y", "translate_z"]
     assert whole_sphere_spec(fam) == "translate_x+translate_y+translate_z"
     # two horizontal lines and nothing else: a plane, checked along its circle
     plane = SphereResult(fam, np.zeros((0, 3)), np.zeros(0), 1.0,
                          [SphereMinimum(tuple(fam.vector(90.0, a)), 0.0, 0.5, ("named",)) for a in (0.0, 90.0)], 0.01)
-    read_sphere(plane, lambda u: 0.0, 0.5, 2.0, 0.9)
+    read_sphere(plane, lambda u: 0.0, 0.5, 2.0, 0.9, lambda spec: True)
     assert not plane.whole and plane.proposals == ["translate_x+translate_y"]
 
 

@@ -89,7 +89,7 @@ def test_the_trees_search_finds_the_pen():
                            threshold, 0.01, 0.5, profile_starts=4)
     kept = sorted(m.deg for m in result.kept)
     assert len(kept) == 4 and all(min(mirrors.distance(d, k) for d in kept) < 1.0 for k in (0, 45, 90, 135))
-    assert result.lattice == "4 lines at 0 + k*45" and not result.whole
+    assert result.lattice.startswith("4 lines at 0 + k*45 (named") and not result.whole
     assert result.proposals == ["mirror0", "mirror45", "mirror90", "mirror135"]
 
 

@@ -29,8 +29,15 @@ For each family (a circle of transforms, :mod:`symsweep.search.families`):
    identity among them). Where they fit, the lattice is proposed, its offset rounded to
    ``resolution`` degrees (the group algebra's grid, :data:`symsweep.groups.algebra.MAX_ORDER`),
    so that the certified elements can close into a group; where they do not, each minimum is
-   proposed alone, rounded the same way. A named transform within one grid step of a kept
-   minimum is proposed beside it (:func:`named_neighbours`).
+   proposed alone, rounded the same way.
+5. **Named first**: where a named transform lies within one grid step of what the fit proposes
+   (the lattice through a named line, or a named point beside a lone minimum), it is proposed
+   *instead*, unless the objective's own test rejects it (:func:`prefer_named`). The minima
+   scatter by a few tenths of a degree on a few thousand trajectories, less than the certificate
+   can resolve; proposing the fitted element beside the named one made the certificate accept
+   both, and two mirror lines half a degree apart generate D360 (the pusher's seeds 4 and 5,
+   docs/search.md#the-pusher). One element per minimum keeps the certified set a group the
+   data can tell.
 """
 
 from __future__ import annotations
@@ -149,34 +156,56 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
         deg %= family.period
         minima.append(Minimum(deg, value, p_value(family.spec(deg)), tuple(origins)))
     result = FamilyResult(family, grid, values, threshold, minima, alpha, unrefined=unrefined)
-    result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step)
-    result.proposals += [s for s in named_neighbours(family, [m.deg for m in result.kept], grid_step)
-                         if s not in result.proposals]
+    tested: dict[str, bool] = {}
+
+    def accepts(spec: str) -> bool:
+        if spec not in tested:
+            tested[spec] = p_value(spec) >= alpha
+        return tested[spec]
+
+    result.lattice, result.proposals = read_lattice(family, [m.deg for m in result.kept], resolution, grid_step,
+                                                    accepts)
     return result
 
 
-def named_neighbours(family: Family, found: list[float], tolerance: float) -> list[str]:
-    """The named transforms (the starts' points) within ``tolerance`` of a kept minimum.
+def prefer_named(family: Family, fitted: list[float], tolerance: float,
+                 accepts: Callable[[str], bool]) -> list[float] | None:
+    """``fitted`` moved onto the named points, if one shift of at most ``tolerance`` takes each
+    point that has a named point that close onto it and the objective ``accepts`` every moved
+    one; else None.
 
-    The minimiser's estimate scatters by a few tenths of a degree, and the certificate can be
-    sharper than that (the gravity billiard's mirror89.5 reads asymmetric, trees 65%, where its
-    minimum lay at 89.7: docs/search.md). Where a named element is as consistent with the
-    search as the estimate is, it is proposed too, the simpler hypothesis beside the fitted one,
-    and the certificate decides between them."""
-    return [family.spec(d) for d in family.named if any(family.distance(d, m) <= tolerance for m in found)]
+    Why: the minimiser's estimate scatters by a few tenths of a degree, about what the
+    certificate can resolve, so the search's data cannot prefer a line half a degree off a named
+    one to the named one; the simpler hypothesis is proposed. Where the objective's own test
+    rejects the named point (the search can tell it apart), the fitted one stands. A lattice
+    moves as a whole (every line by the one shift), so that it stays a lattice."""
+    best = None
+    for d in family.named:
+        for f in fitted:
+            shift = ((d - f + family.period / 2) % family.period) - family.period / 2
+            if abs(shift) <= tolerance and (best is None or abs(shift) < abs(best)):
+                best = shift
+    if best is None:
+        return None
+    moved = [round((f + best) % family.period, 6) % family.period for f in fitted]
+    if not all(accepts(family.spec(d)) for d in moved):
+        return None
+    return moved
 
 
 def snap(deg: float, resolution: float) -> float:
     return round(deg / resolution) * resolution
 
 
-def read_lattice(family: Family, found: list[float], resolution: float, tolerance: float) -> tuple[str, list[str]]:
+def read_lattice(family: Family, found: list[float], resolution: float, tolerance: float,
+                 accepts: Callable[[str], bool]) -> tuple[str, list[str]]:
     """The pattern a finite group would put the ``found`` minima in, and the specs to certify.
 
     Mirror lines of D_N lie at ``o + k * 180/N``; rotations of C_N at ``k * 360/N`` (the
     identity, at 0, is always among them and is the control, so it is not proposed). The
     pattern is accepted if every found point lies within ``tolerance`` of it and every point
-    of it was found."""
+    of it was found. A named point within ``tolerance`` is proposed in place of a fitted one
+    where the objective ``accepts`` it (:func:`prefer_named`)."""
     period = family.period
     found = sorted(d % period for d in found)
     if family.name == "rot":
@@ -185,7 +214,7 @@ def read_lattice(family: Family, found: list[float], resolution: float, toleranc
         lattice = [k * period / n for k in range(1, n)]
         if found and all(family.distance(a, b) <= tolerance for a, b in zip(found, lattice, strict=True)):
             return (f"C{n}: rotations by k*{period / n:g}", [family.spec(d) for d in lattice])
-        return ("no lattice" if found else "", [family.spec(snap(d, resolution)) for d in found])
+        return ("no lattice" if found else "", alone(family, found, resolution, tolerance, accepts))
     if not found:
         return "", []
     n = len(found)
@@ -197,6 +226,28 @@ def read_lattice(family: Family, found: list[float], resolution: float, toleranc
     near = [min(family.distance(a, b) for b in lattice) for a in found]
     covered = [min(family.distance(a, b) for a in found) for b in lattice]
     if max(near + covered) <= tolerance:
+        named = prefer_named(family, lattice, tolerance, accepts)
+        if named is not None:
+            o = min(named) % step
+            return (f"{lines(n)} at {o:g} + k*{step:g} (named; fitted {offset:.2f})",
+                    [family.spec(d) for d in sorted(named)])
         offset = snap(offset, resolution) % step
-        return (f"{n} lines at {offset:g} + k*{step:g}", [family.spec((offset + k * step) % period) for k in range(n)])
-    return "no lattice", [family.spec(snap(d, resolution)) for d in found]
+        return (f"{lines(n)} at {offset:g} + k*{step:g}", [family.spec((offset + k * step) % period) for k in range(n)])
+    return "no lattice", alone(family, found, resolution, tolerance, accepts)
+
+
+def lines(n: int) -> str:
+    return "1 line" if n == 1 else f"{n} lines"
+
+
+def alone(family: Family, found: list[float], resolution: float, tolerance: float,
+          accepts: Callable[[str], bool]) -> list[str]:
+    """Each minimum that fits no lattice, proposed by itself: the named point within
+    ``tolerance`` where the objective accepts it, else the minimum rounded to ``resolution``."""
+    out = []
+    for d in found:
+        named = prefer_named(family, [d], tolerance, accepts)
+        spec = family.spec(named[0] if named is not None else snap(d, resolution))
+        if spec not in out:
+            out.append(spec)
+    return out

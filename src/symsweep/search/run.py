@@ -91,7 +91,7 @@ def search_data(cfg: DictConfig):
 
 
 #: Bump when what the search computes changes: cached searches of an older scheme are redone.
-SEARCH_SCHEME = 2
+SEARCH_SCHEME = 3  # 3: a named element in place of a fitted one beside it (optimise.prefer_named)
 #: ``search.objective``: the kernel distance (cheap; sees the bulk of the summaries' law) or the
 #: trees' held-out AUC (a trained discriminator per candidate; sees tails such as a pen's walls).
 OBJECTIVES = {"mmd": SummaryMMD, "trees": TreesAUC}

@@ -33,8 +33,10 @@ The search of one family:
    circle (its pole, and how far each kept minimum lies off it) and proposed as the family
    whole about the pole: all the mirrors through it (``rotate_<p>+reflect_<n>``), or every
    translation in its plane (``translate_<a>+translate_<b>``). Kept minima off the circle are
-   proposed one by one, rounded to ``search.resolution``, with any named axis within
-   ``search.named_tolerance`` beside them (the simpler hypothesis next to the fitted one).
+   proposed one by one: a named axis within ``search.named_tolerance`` in place of the fitted
+   one where the objective's own test accepts it (the simpler hypothesis, as on the circles:
+   :func:`symsweep.search.optimise.prefer_named`), else the fitted one rounded to
+   ``search.resolution``.
 """
 
 from __future__ import annotations
@@ -290,7 +292,7 @@ def search_sphere(objective: Callable[[str], float], p_value: Callable[[str], fl
             continue
         minima.append(SphereMinimum(tuple(float(c) for c in u), float(res.fun), p_value(family.spec(u, 3)), (origin,)))
     result = SphereResult(family, points, values, threshold, minima, alpha)
-    read_sphere(result, f, resolution, named_tolerance, whole_fraction)
+    read_sphere(result, f, resolution, named_tolerance, whole_fraction, lambda spec: p_value(spec) >= alpha)
     return result
 
 
@@ -302,8 +304,9 @@ def _refine(f: Callable[[np.ndarray], float], u0: np.ndarray, size: float, evals
 
 
 def read_sphere(result: SphereResult, f: Callable[[np.ndarray], float], resolution: float, named_tolerance: float,
-                whole_fraction: float) -> None:
-    """Fill in ``result``'s circle (if its kept minima make one), description and proposals."""
+                whole_fraction: float, accepts: Callable[[str], bool]) -> None:
+    """Fill in ``result``'s circle (if its kept minima make one), description and proposals;
+    ``accepts`` is the objective's own test of a named axis proposed in place of a fitted one."""
     family, kept = result.family, [np.asarray(m.u) for m in result.kept]
     off_circle = kept
     words = []
@@ -330,11 +333,11 @@ def read_sphere(result: SphereResult, f: Callable[[np.ndarray], float], resoluti
                              f"{off:.2f}° of it)")
                 result.proposals.append(whole_about(family, pole))
     for u in off_circle:
-        snapped = snap_direction(family, u, resolution)
-        for spec in [family.spec(snapped, 2)] + [family.spec(a) for a in family.named()
-                                                 if angle_between(a, u) <= named_tolerance]:
-            if spec not in result.proposals:
-                result.proposals.append(spec)
+        named = [family.spec(a) for a in sorted(family.named(), key=lambda a: angle_between(a, u))
+                 if angle_between(a, u) <= named_tolerance]
+        spec = named[0] if named and accepts(named[0]) else family.spec(snap_direction(family, u, resolution), 2)
+        if spec not in result.proposals:
+            result.proposals.append(spec)
         words.append(f"{family.spec(u, 2)}")
     result.lattice = "; ".join(words)
 
