@@ -37,6 +37,6 @@ search:
   whole_fraction: 0.9         # a family whose profile lies below the null quantile on this much of its circle is one set
   sphere_points: 150          # directions of the hemisphere lattice each sphere family is profiled on (~8 degrees apart)
   sphere_starts: 6            # the profile's lowest local minima refined, beside the frame's three axes
-  named_tolerance: 2.0        # degrees: a frame axis this close to a found direction is proposed beside it
+  named_tolerance: 2.0        # degrees: a frame axis this close to a found direction is proposed in its place (unless the objective rejects it)
   tilts: []                   # degrees: also certify each proposal turned by these (the certificate's resolution)
   certify: true               # false: the search alone (its tables and plot), no cells

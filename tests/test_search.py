@@ -258,8 +258,8 @@ def test_the_search_runs_on_a_gymnasium_id(tmp_path):
     """The search on an env given by its gymnasium ID alone (Pendulum-v1, through env=gymnasium's
     GymnasiumSim), without the certificate: gravity leaves the pendulum one mirror, the vertical
     line (mirror0, reflect_y), and no rotation, and that is what it proposes: one line within a
-    degree of 0 (at this size the minimum may round to 179.5, and then mirror0, the named line
-    beside it, is proposed too, for the certificate to tell apart)."""
+    degree of 0, proposed as the named line mirror0 (scheme 3: in place of the fitted one,
+    which at this size may round to 179.5)."""
     from symsweep.search.run import run_search
 
     cfg = _search_config("+experiment=search_pendulum", "search.n_traj=600", "search.n_perm=50",
@@ -270,7 +270,7 @@ def test_the_search_runs_on_a_gymnasium_id(tmp_path):
     found = {r.family.name: r for r in outcome.results}
     mirror, rot = found["mirror"], found["rot"]
     assert [mirror.family.distance(m.deg, 0.0) < 1.0 for m in mirror.kept] == [True], mirror.kept
-    assert "mirror0" in mirror.proposals and len(mirror.proposals) <= 2 and not rot.proposals
+    assert mirror.proposals == ["mirror0"] and not rot.proposals
     assert outcome.transforms[0] == "identity" and outcome.transforms[-1] == "rotate"
 
 

@@ -31,7 +31,11 @@ def app(cfg: DictConfig) -> None:
     except SymsweepError as e:
         log.error("%s", e)
         sys.exit(2)
+    # report.closure=true: the elements the certified groups predicted ran after the proposals
+    closure = list(dict.fromkeys(r.transform for r in outcome.rows or []
+                                 if r.transform not in outcome.transforms and "@" not in r.transform))
     print(f"[symsweep.search] certified as cells: {', '.join(outcome.transforms)}"
+          + (f"; closure cells: {', '.join(closure)}" if closure else "")
           + (f" (MLflow parent run {outcome.parent_id})" if outcome.parent_id else ""), flush=True)
 
 

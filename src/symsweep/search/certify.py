@@ -9,7 +9,11 @@ from ``seed`` under the name "search": an independent random stream); on a recor
 the cells read its certificate part and the search its search part (:mod:`symsweep.search.split`).
 All cells run under one MLflow parent, as a sweep's do, so the report's Holm correction covers
 every element proposed together with the identity control and the families tested whole, and
-``groups.md``, the closure check and the tables come out exactly as for a sweep.
+``groups.md`` and the tables come out exactly as for a sweep. With ``report.closure=true`` the
+elements the certified groups predict and no cell ran (say, the turns two certified mirror
+lines generate where the search ran only the mirror family) are run as one more round of cells
+under the same parent, as a sweep's closure round (:mod:`symsweep.sweep.closure`) runs them,
+and the report then covers them too.
 """
 
 from __future__ import annotations
@@ -23,8 +27,9 @@ from omegaconf import DictConfig, OmegaConf
 from symsweep.search.split import certificate_config
 from symsweep.stages.report import failed_cells, write_report
 from symsweep.stages.spec import CellSpec
-from symsweep.sweep.cell import CellSummary, Where, run_cell
-from symsweep.sweep.systems import resolve_cell
+from symsweep.sweep.cell import Where, run_cell
+from symsweep.sweep.closure import predicted_cells
+from symsweep.sweep.systems import mode_of, resolve_cell
 from symsweep.tracking.results import Row
 from symsweep.tracking.runs import CellRun, Tracker, tracking_uri
 from symsweep.train import ensure_policies
@@ -50,14 +55,7 @@ def certify(cfg: DictConfig, transforms: list[str], params: dict, files: list[Pa
     report's rows (Holm-corrected over all of them). ``files`` (the search's own table and
     plot) are logged on the parent. On a recorded dataset the cells read its certificate part."""
     cfg = certificate_config(cfg)
-    cfgs = [cell_config(cfg, t) for t in transforms]
-    specs: list[CellSpec] = []
-    for t, c in zip(transforms, cfgs, strict=True):
-        try:
-            specs.append(resolve_cell(c))
-        except SymsweepError as e:
-            raise SymsweepError(f"search: proposed cell {t!r}: {e}") from None
-    ensure_policies(cfgs)
+    specs = resolve_cells(cfg, transforms, "proposed")
     tracker = Tracker(tracking_uri(cfg.mlflow.tracking_uri))
     experiment_id = tracker.ensure_experiment(cfg.experiment_name, Path(cfg.mlflow.artifact_root))
     key = content_hash({"experiment": cfg.experiment_name, "search": params, "transforms": transforms})
@@ -65,13 +63,16 @@ def certify(cfg: DictConfig, transforms: list[str], params: dict, files: list[Pa
                                  {"experiment": cfg.experiment_name, "n_cells": len(transforms),
                                   "transforms": ",".join(transforms), **params},
                                  command=" ".join(["python -m symsweep.search", *sys.argv[1:]]))
-    where = Where(tracker, experiment_id, parent, len(transforms))
-    summaries: list[CellSummary] = []
-    for spec in specs:
-        try:
-            summaries += run_cell(spec, where)
-        except SymsweepError as e:  # recorded by the cell's run; the others carry on, as in a sweep
-            log.error("%s: %s", spec.transform, e)
+    run_cells(specs, Where(tracker, experiment_id, parent, len(transforms)))
+    if bool(cfg.report.closure):
+        mode = mode_of(cfg)
+        closure = list(dict.fromkeys(name for _, _, m, name in predicted_cells(tracker, parent)
+                                     if m == mode and name not in transforms))
+        if closure:
+            log.info("closure: %d element(s) the certified groups predict and no cell ran: %s",
+                     len(closure), ", ".join(closure))
+            run_cells(resolve_cells(cfg, closure, "closure"),
+                      Where(tracker, experiment_id, parent, len(transforms) + len(closure)))
     failed = failed_cells(tracker, parent)
     tracker.close_parent(parent, failed=bool(failed))
     rows = write_report(tracker, cfg.experiment_name, Path(cfg.paths.outputs), parent)
@@ -81,3 +82,26 @@ def certify(cfg: DictConfig, transforms: list[str], params: dict, files: list[Pa
     if failed:
         raise SymsweepError(f"search: {len(failed)} cell(s) failed: {'; '.join(failed)}; see their runs in MLflow")
     return parent, rows
+
+
+def resolve_cells(cfg: DictConfig, transforms: list[str], what: str) -> list[CellSpec]:
+    """Each transform's cell, resolved (validated) before any runs; a bad one names itself."""
+    cfgs = [cell_config(cfg, t) for t in transforms]
+    specs: list[CellSpec] = []
+    for t, c in zip(transforms, cfgs, strict=True):
+        try:
+            specs.append(resolve_cell(c))
+        except SymsweepError as e:
+            raise SymsweepError(f"search: {what} cell {t!r}: {e}") from None
+    ensure_policies(cfgs)
+    return specs
+
+
+def run_cells(specs: list[CellSpec], where: Where) -> None:
+    """Run each cell under ``where``'s parent; a failed cell is recorded by its own run and
+    the others carry on, as in a sweep."""
+    for spec in specs:
+        try:
+            run_cell(spec, where)
+        except SymsweepError as e:
+            log.error("%s: %s", spec.transform, e)

@@ -165,6 +165,9 @@ def write_groups(rows: list[Row], frames: dict[str, Frame], out: Path,
     return [out / "groups.md", out / "groups.csv"], lines
 
 
-def closure_cells(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05) -> list[tuple[str, str, str, str]]:
-    """The (env, policy, test mode, transform) cells that the generated groups predict and no cell ran."""
-    return [(s.env, s.policy, s.mode, name) for s in group_summaries(rows, frames, margin) for name in s.predicted]
+def closure_cells(rows: list[Row], frames: dict[str, Frame], margin: float = 0.05,
+                  about: str | None = None) -> list[tuple[str, str, str, str]]:
+    """The (env, policy, test mode, transform) cells that the generated groups (about ``about``)
+    predict and no cell ran."""
+    return [(s.env, s.policy, s.mode, name) for s in group_summaries(rows, frames, margin, about)
+            for name in s.predicted]
