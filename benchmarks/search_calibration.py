@@ -166,7 +166,8 @@ def commit() -> str:
 
 def run_seed(experiment: str, seed: int, overrides: list[str]) -> dict:
     """One seed's whole command in a fresh directory: its record entry (seed, outside, whole,
-    what it certified, the line to print, wall seconds).
+    what it certified, the line to print, wall seconds, what the search proposed and the kept
+    minima it proposed from).
 
     A module-level function, so that ``--jobs`` can run seeds in separate processes: each seed
     is one process's work (its cells train with one torch thread), and the seeds share nothing."""
@@ -193,7 +194,15 @@ def run_seed(experiment: str, seed: int, overrides: list[str]) -> dict:
             f"decided on more trajectories: {', '.join(grown) or 'none'}; {wall:.0f} s")
     return {"experiment": experiment, "overrides": list(overrides), "seed": seed, "outside": bool(out),
             "whole": summary.exact == group, "certified": certified, "out": out, "line": line,
-            "wall_s": round(wall, 1)}
+            "wall_s": round(wall, 1), "proposed": list(outcome.transforms), "kept_minima": kept_minima(outcome.results)}
+
+
+def kept_minima(results: list) -> dict[str, list]:
+    """Each family's kept minima: degrees on a circle, a unit vector on the sphere. With the
+    proposals beside them in the record, a later change to the read-off (optimise.read_lattice,
+    sphere.read_sphere) can be checked seed by seed against what each search found."""
+    return {r.family.name: [round(float(m.deg), 3) if hasattr(m, "deg") else [round(float(c), 4) for c in m.u]
+                            for m in r.kept] for r in results}
 
 
 def rates(experiment: str, entries: list[dict]) -> str:

@@ -152,3 +152,20 @@ def test_a_damaged_record_is_named_with_its_line(tmp_path):
     record.write_text(json.dumps(_entry(0, "p")) + "\n{not json\n")
     with pytest.raises(SystemExit, match=r"calibration.jsonl:2: not a JSON line"):
         bench.read_record(record)
+
+
+def test_the_record_keeps_each_familys_kept_minima():
+    """Circles by degrees, the sphere by unit vectors; a minimum the test rejected is not kept."""
+    import numpy as np
+
+    from symsweep.schema.fields import Frame
+    from symsweep.search.families import Family
+    from symsweep.search.optimise import FamilyResult, Minimum
+    from symsweep.search.sphere import SphereFamily, SphereMinimum, SphereResult
+
+    bench = _benchmark()
+    circle = FamilyResult(Family("mirror", 180.0, "", ()), np.zeros(1), np.zeros(1), 0.0,
+                          [Minimum(30.12345, 0.0, 0.5, ("named",)), Minimum(80.0, 0.1, 1e-9, ("random",))], 0.01)
+    sphere = SphereResult(SphereFamily("axis", Frame(dim=3, axes=("x", "y", "z"))), np.zeros((0, 3)), np.zeros(0),
+                          0.0, [SphereMinimum((0.0, 0.001, 1.0), 0.0, 0.3, ("named",))], 0.01)
+    assert bench.kept_minima([circle, sphere]) == {"mirror": [30.123], "axis": [[0.0, 0.001, 1.0]]}
