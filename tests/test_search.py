@@ -231,7 +231,7 @@ def test_search_cli_finds_the_turned_billiards_lines(workdir):
     found = [line for line in lines.splitlines() if line.startswith("- mirror:")][0]
     offset = float(found.split("lines at ")[1].split(" ")[0])
     assert abs(offset - 30.0) <= 1.0, found
-    assert "- rot: C4: rotations by k*90; proposed: rot90, rot180, rot270" in lines
+    assert "- rot: C4: rotations by k*90; proposed: rot90 (c4), rot180 (c2), rot270" in lines  # with the sweep names
     table = (out / "table.csv").read_text()
     for spec in ("identity", "rotate", "rot90", "rot180", "rot270"):
         assert f",{spec}," in table
@@ -380,3 +380,17 @@ def test_search_cli_bad_family_is_one_line(fresh_workdir):
     assert "search.families: unknown family 'shear'; pick from mirror, rot" in r.stdout + r.stderr
     assert "Traceback" not in r.stderr
     assert not (fresh_workdir / "mlflow.db").exists() and not (fresh_workdir / "data").exists()
+
+
+def test_a_proposal_a_sweep_names_otherwise_shows_that_name():
+    """The search names elements by what they are (mirror0, rot90); a sweep names the same ones
+    reflect_y and c4. search.md shows both, placed by the group algebra, not by string."""
+    from symsweep.search.outputs import named
+
+    space = SPACE.frame
+    assert [named(s, PLANE.frame) for s in ("mirror0", "mirror90", "mirror45", "rot90", "rot180", "rot60", "rot30")] == [
+        "mirror0 (reflect_y)", "mirror90 (reflect_x)", "mirror45", "rot90 (c4)", "rot180 (c2)", "rot60 (c6)", "rot30"]
+    assert named("mirror0_z", space) == "mirror0_z (reflect_y)" and named("rotate_z", space) == "rotate_z"
+    # about a found axis off the frame's, c4 (about z) is another element: no alias
+    assert named("rot90_tilt30az60", space, "tilt30az60") == "rot90_tilt30az60"
+    assert named("mirror0", None) == "mirror0"

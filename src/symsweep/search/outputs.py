@@ -5,12 +5,16 @@ stand against the null's quantile. The certificate's own tables follow from the 
 
 from __future__ import annotations
 
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 from rich.console import Console
 
 from symsweep.data.store import atomic_path
+from symsweep.groups.algebra import MIRROR, ROTATION
+from symsweep.groups.algebra import element as place
+from symsweep.schema.fields import Frame
 from symsweep.search.optimise import FamilyResult
 from symsweep.search.sphere import SphereResult, circle_points
 from symsweep.tracking import tables
@@ -40,10 +44,39 @@ def found_words(r: FamilyResult | SphereResult) -> str:
     return r.lattice or "nothing"
 
 
+#: The sweep's named fixed elements (schema.transforms): a proposal that is one of them is
+#: shown with its sweep name too, so that a search's ``mirror0`` reads as the sweep's ``reflect_y``.
+SWEEP_NAMES = ("c2", "c3", "c4", "c6", "c8", "reflect_x", "reflect_y", "reflect_z")
+
+
+def sweep_names(frame: Frame, about: str | None = None) -> dict[tuple[str, Fraction], str]:
+    """The group element each of :data:`SWEEP_NAMES` is in ``frame`` (about ``about``), by its
+    place: (kind, turn) -> the sweep's name. Names the frame cannot have are left out."""
+    out: dict[tuple[str, Fraction], str] = {}
+    for name in SWEEP_NAMES:
+        e = place(name, frame, about=about)
+        if e.kind in (MIRROR, ROTATION):
+            out.setdefault((e.kind, e.turn), name)
+    return out
+
+
+def named(spec: str, frame: Frame | None, about: str | None = None) -> str:
+    """``spec``, with the sweep's name for the same element beside it where it has one:
+    ``mirror0 (reflect_y)``, ``rot90 (c4)``."""
+    if frame is None:
+        return spec
+    e = place(spec, frame, about=about)
+    alias = sweep_names(frame, about).get((e.kind, e.turn)) if e.kind in (MIRROR, ROTATION) else None
+    return f"{spec} ({alias})" if alias and alias != spec else spec
+
+
 def write_search(results: list[FamilyResult], identity: tuple[float, float], transforms: list[str],
-                 out: Path, console: Console | None = None, unit: str = "MMD²") -> list[Path]:
+                 out: Path, console: Console | None = None, unit: str = "MMD²", frame: Frame | None = None,
+                 about: str | None = None) -> list[Path]:
     """Write the search's tables and plot under ``out``; print the minima table. ``unit`` names
-    the objective's values (search.objective: MMD², or the trees' held-out AUC less ½)."""
+    the objective's values (search.objective: MMD², or the trees' held-out AUC less ½); with
+    ``frame`` (and the axis the circles turned ``about``), each proposal that a sweep names
+    otherwise is shown with that name too."""
     rows = minima_rows(results)
     stat, threshold = identity
     md = ["# Search", "",
@@ -52,7 +85,8 @@ def write_search(results: list[FamilyResult], identity: tuple[float, float], tra
           tables.markdown(HEADER, rows), ""]
     said = []
     for r in results:
-        said.append(f"- {r.family.name}: {found_words(r)}; proposed: {', '.join(r.proposals) or 'none'}")
+        said.append(f"- {r.family.name}: {found_words(r)}; proposed: "
+                    f"{', '.join(named(p, frame, about) for p in r.proposals) or 'none'}")
         if getattr(r, "unrefined", None):
             said.append(f"  ({len(r.unrefined)} more grid minima, far above the acceptance line, not refined: "
                         "search.refine_within)")

@@ -183,10 +183,10 @@ def run_search(cfg: DictConfig) -> SearchOutcome:
         if isinstance(r, FamilyResult) and r.family.name == "rot" and whole_spec(r.family) not in transforms:
             transforms.append(whole_spec(r.family))
     transforms = list(dict.fromkeys(transforms + tilted(results, [float(d) for d in s.tilts])))
+    about = found_axis(results, schema.frame)
     files = write_search(results, (stat, threshold), transforms, Path(cfg.paths.outputs) / cfg.experiment_name,
-                         unit=OBJECTIVES[name].unit)
-    return SearchOutcome(results, (stat, threshold), transforms, files, objective=name,
-                         about=found_axis(results, schema.frame))
+                         unit=OBJECTIVES[name].unit, frame=schema.frame, about=about)
+    return SearchOutcome(results, (stat, threshold), transforms, files, objective=name, about=about)
 
 
 def found_axis(results: list[Result], frame: Frame) -> str | None:
