@@ -160,7 +160,8 @@ def test_a_lone_minimum_beside_a_named_point_is_proposed_as_it_unless_rejected()
     assert read_lattice(mirrors, [89.72], 0.5, 1.0, ACCEPT_ALL) == ("1 line at 90 + k*180 (named; fitted 89.72)",
                                                                    ["mirror90"])
     assert read_lattice(mirrors, [89.72], 0.5, 1.0, lambda spec: False)[1] == ["mirror89.5"]
-    assert read_lattice(mirrors, [179.6], 0.5, 1.0, ACCEPT_ALL)[1] == ["mirror0"]
+    assert read_lattice(mirrors, [179.6], 0.5, 1.0, ACCEPT_ALL) == ("1 line at 0 + k*180 (named; fitted -0.40)",
+                                                                   ["mirror0"])
     # a turn that fits no cyclic lattice: each alone, the named one where it is near and accepted
     assert read_lattice(rots, [88.9, 200.2], 0.5, 2.0, ACCEPT_ALL) == ("no lattice", ["rot90", "rot200"])
     assert prefer_named(mirrors, [30.0, 75.0], 1.0, ACCEPT_ALL) is None

@@ -170,9 +170,9 @@ def search_family(objective: Objective, p_value: Callable[[str], float], family:
 
 def prefer_named(family: Family, fitted: list[float], tolerance: float,
                  accepts: Callable[[str], bool]) -> list[float] | None:
-    """``fitted`` moved onto the named points, if one shift of at most ``tolerance`` takes each
-    point that has a named point that close onto it and the objective ``accepts`` every moved
-    one; else None.
+    """``fitted`` shifted, all by one amount, the least that lands one of its points on a named
+    point, where that is at most ``tolerance`` and the objective ``accepts`` every shifted
+    point; else None.
 
     Why: the minimiser's estimate scatters by a few tenths of a degree, about what the
     certificate can resolve, so the search's data cannot prefer a line half a degree off a named
@@ -229,7 +229,8 @@ def read_lattice(family: Family, found: list[float], resolution: float, toleranc
         named = prefer_named(family, lattice, tolerance, accepts)
         if named is not None:
             o = min(named) % step
-            return (f"{lines(n)} at {o:g} + k*{step:g} (named; fitted {offset:.2f})",
+            fitted = o + ((offset - o + step / 2) % step) - step / 2  # the fit's offset, beside o
+            return (f"{lines(n)} at {o:g} + k*{step:g} (named; fitted {fitted:.2f})",
                     [family.spec(d) for d in sorted(named)])
         offset = snap(offset, resolution) % step
         return (f"{lines(n)} at {offset:g} + k*{step:g}", [family.spec((offset + k * step) % period) for k in range(n)])
