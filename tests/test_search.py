@@ -395,3 +395,4 @@ def test_a_proposal_a_sweep_names_otherwise_shows_that_name():
     # about a found axis off the frame's, c4 (about z) is another element: no alias
     assert named("rot90_tilt30az60", space, "tilt30az60") == "rot90_tilt30az60"
     assert named("mirror0", None) == "mirror0"
+    assert named("mirror90", Frame(dim=2, axes=("u", "v"))) == "mirror90 (reflect_u)"  # by the frame's axis names

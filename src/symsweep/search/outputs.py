@@ -44,16 +44,18 @@ def found_words(r: FamilyResult | SphereResult) -> str:
     return r.lattice or "nothing"
 
 
-#: The sweep's named fixed elements (schema.transforms): a proposal that is one of them is
-#: shown with its sweep name too, so that a search's ``mirror0`` reads as the sweep's ``reflect_y``.
-SWEEP_NAMES = ("c2", "c3", "c4", "c6", "c8", "reflect_x", "reflect_y", "reflect_z")
+#: The sweep's named turns (schema.transforms); with each frame axis's ``reflect_<axis>``, a
+#: proposal that is one of them is shown with its sweep name too, so that a search's
+#: ``mirror0`` reads as the sweep's ``reflect_y``.
+SWEEP_TURNS = ("c2", "c3", "c4", "c6", "c8")
 
 
 def sweep_names(frame: Frame, about: str | None = None) -> dict[tuple[str, Fraction], str]:
-    """The group element each of :data:`SWEEP_NAMES` is in ``frame`` (about ``about``), by its
-    place: (kind, turn) -> the sweep's name. Names the frame cannot have are left out."""
+    """The group element each named sweep transform (:data:`SWEEP_TURNS`, the frame's
+    reflections) is in ``frame`` (about ``about``), by its place: (kind, turn) -> the sweep's
+    name. Names that are no element of the group about that axis are left out."""
     out: dict[tuple[str, Fraction], str] = {}
-    for name in SWEEP_NAMES:
+    for name in [*SWEEP_TURNS, *(f"reflect_{a}" for a in frame.axes)]:
         e = place(name, frame, about=about)
         if e.kind in (MIRROR, ROTATION):
             out.setdefault((e.kind, e.turn), name)
